@@ -1,0 +1,13 @@
+// The CPU (OpenMP) instantiation of the simulation.
+#include "bind/solver_api.hpp"
+#include "exec/cpu.hpp"
+
+namespace mps {
+
+std::unique_ptr<Solver> make_cpu_solver(const Params& p, const Grid& g, const InitialState& s, real dt_max,
+                                        real courant, int threads) {
+  Cpu::set_threads(threads);
+  return std::make_unique<SolverOn<Cpu>>(p, g, s, dt_max, courant);
+}
+
+}  // namespace mps

@@ -1,0 +1,11 @@
+// Stand-ins used when the module is built without the CUDA backend.
+#include "bind/solver_api.hpp"
+
+namespace mps {
+
+std::unique_ptr<Solver> make_cuda_solver(const Params&, const Grid&, const InitialState&, real, real) {
+  throw std::runtime_error("mpsflow was built without the CUDA backend (nvcc was not found at build time)");
+}
+std::string cuda_unavailable_reason() { return "mpsflow was built without the CUDA backend"; }
+
+}  // namespace mps

@@ -1,0 +1,238 @@
+// The MPS operators of SPEC section 1, one functor per stage. Each runs for
+// particle i over its neighbours and is the single source for both backends.
+#pragma once
+#include "mps/fields.hpp"
+#include "mps/kernel.hpp"
+#include "mps/params.hpp"
+
+namespace mps {
+
+// Stage 1: u* = u + dt (nu lap(u) + g) for fluid; walls stay at rest.
+struct PredictVelocity {
+  ParticleView v;
+  Params p;
+  real dt;
+  Vec3* vel_star;
+  MPS_HD void operator()(int i) const {
+    if (v.kind[i] != FLUID) {
+      vel_star[i] = v.vel[i];
+      return;
+    }
+    const Vec3 ui = v.vel[i];
+    Vec3 lap{0, 0, 0};
+    for_each_neighbor(v.nb, i, p.re_lap, [&](int j, Vec3, real r) {
+      lap += weight(r, p.re_lap) * (v.vel[j] - ui);
+    });
+    const real c = 2.0 * p.dim / (p.n0_lap * p.lambda0) * p.viscosity;
+    vel_star[i] = ui + dt * (c * lap + p.gravity);
+  }
+};
+
+// r += dt * u for fluid particles.
+struct Advect {
+  const std::uint8_t* kind;
+  const Vec3* vel;
+  real dt;
+  Vec3* pos;
+  MPS_HD void operator()(int i) const {
+    if (kind[i] == FLUID) pos[i] += dt * vel[i];
+  }
+};
+
+// Collision safeguard: a fluid particle approaching a neighbour closer than the
+// collision distance loses the approaching part of the relative velocity
+// (partly restored by the restitution coefficient); solids have infinite mass.
+struct CollisionImpulse {
+  ParticleView v;
+  Params p;
+  Vec3* dvel;
+  MPS_HD void operator()(int i) const {
+    Vec3 du{0, 0, 0};
+    if (v.kind[i] == FLUID) {
+      const Vec3 ui = v.vel[i];
+      for_each_neighbor(v.nb, i, p.collision_distance, [&](int j, Vec3 d, real r) {
+        if (r <= 0) return;
+        const Vec3 e = (1.0 / r) * d;
+        const real approach = dot(ui - v.vel[j], e);
+        if (approach <= 0) return;
+        const real share = v.kind[j] == FLUID ? 0.5 : 1.0;
+        du += (-(1.0 + p.restitution) * share * approach) * e;
+      });
+    }
+    dvel[i] = du;
+  }
+};
+
+struct ApplyVelocityChange {
+  const Vec3* dvel;
+  real dt;
+  Vec3* vel;
+  Vec3* pos;
+  MPS_HD void operator()(int i) const {
+    vel[i] += dvel[i];
+    pos[i] += dt * dvel[i];
+  }
+};
+
+// Stage 2: n_i = sum_j W(r_ij) over every kind of neighbour.
+struct NumberDensity {
+  NeighborView nb;
+  const std::uint8_t* kind;
+  real re;
+  real* pnd;
+  MPS_HD void operator()(int i) const {
+    real s = 0;
+    if (kind[i] != DUMMY)
+      for_each_neighbor(nb, i, re, [&](int, Vec3, real r) { s += weight(r, re); });
+    pnd[i] = s;
+  }
+};
+
+// Stage 3: the improved two-stage free-surface rule of the reference paper.
+struct FreeSurface {
+  ParticleView v;
+  Params p;
+  std::uint8_t* surface;
+  MPS_HD void operator()(int i) const {
+    if (!in_solve(v.kind[i])) {
+      surface[i] = 0;
+      return;
+    }
+    const real n = v.pnd[i];
+    if (n <= p.beta_low * p.n0_n) {
+      surface[i] = 1;
+    } else if (n >= p.beta_high * p.n0_n) {
+      surface[i] = 0;
+    } else {
+      Vec3 f{0, 0, 0};
+      for_each_neighbor(v.nb, i, p.re_n, [&](int, Vec3 d, real r) {
+        if (r > 0) f += (-weight(r, p.re_n) / r) * d;
+      });
+      surface[i] = p.dim / p.n0_n * norm(f) > p.alpha * p.f0 ? 1 : 0;
+    }
+  }
+};
+
+// Stage 4a: right-hand side of -lap(P) + (rho c / dt^2) P = -b, with the mixed
+// source b = (1 - gamma) rho/dt div(u*) - gamma rho/dt^2 (n* - n0)/n0.
+struct PpeSource {
+  ParticleView v;
+  Params p;
+  real dt;
+  real* rhs;
+  MPS_HD void operator()(int i) const {
+    if (!is_unknown(v.kind[i], v.surface[i])) {
+      rhs[i] = 0;
+      return;
+    }
+    const Vec3 ui = v.vel[i];
+    real div = 0;
+    for_each_neighbor(v.nb, i, p.re_n, [&](int j, Vec3 d, real r) {
+      if (r > 0) div += dot(v.vel[j] - ui, d) / (r * r) * weight(r, p.re_n);
+    });
+    div *= p.dim / p.n0_n;
+    const real b = (1.0 - p.gamma) * p.density / dt * div -
+                   p.gamma * p.density / (dt * dt) * (v.pnd[i] - p.n0_n) / p.n0_n;
+    rhs[i] = -b;
+  }
+};
+
+// Stage 4b: the PPE matrix, row by row (rows of all particles; a particle that is
+// not an unknown gets the identity row). Dummies take no part: Neumann-like.
+struct PpeRowCount {
+  ParticleView v;
+  Params p;
+  int* count;
+  MPS_HD void operator()(int i) const {
+    int c = 0;
+    if (is_unknown(v.kind[i], v.surface[i]))
+      for_each_neighbor(v.nb, i, p.re_lap, [&](int j, Vec3, real) {
+        if (is_unknown(v.kind[j], v.surface[j])) ++c;
+      });
+    count[i] = c;
+  }
+};
+
+struct PpeRowFill {
+  ParticleView v;
+  Params p;
+  real dt;
+  const int* row_ptr;
+  int* col;
+  real* val;
+  real* diag;
+  MPS_HD void operator()(int i) const {
+    if (!is_unknown(v.kind[i], v.surface[i])) {
+      diag[i] = 1;
+      return;
+    }
+    const real c = 2.0 * p.dim / (p.n0_lap * p.lambda0);
+    real d = p.density * p.compressibility / (dt * dt);
+    int k = row_ptr[i];
+    for_each_neighbor(v.nb, i, p.re_lap, [&](int j, Vec3, real r) {
+      if (!in_solve(v.kind[j])) return;
+      const real a = c * weight(r, p.re_lap);
+      d += a;
+      if (!v.surface[j]) {
+        col[k] = j;
+        val[k] = -a;
+        ++k;
+      }
+    });
+    diag[i] = d;
+  }
+};
+
+MPS_HD_INLINE real gradient_pressure(real p, bool clip) { return clip && p < 0 ? 0 : p; }
+
+// Stage 5a: pressure gradient at fluid particles, as an acceleration -grad(P)/rho.
+struct PressureAcceleration {
+  ParticleView v;
+  Params p;
+  Vec3* acc;
+  MPS_HD void operator()(int i) const {
+    Vec3 g{0, 0, 0};
+    if (v.kind[i] == FLUID) {
+      const bool clip = p.clip_negative_pressure;
+      const real pi = gradient_pressure(v.pressure[i], clip);
+      real base = pi;  // P_i in the symmetric form, min_j P_j in Koshizuka's
+      if (p.gradient == GRADIENT_KOSHIZUKA)
+        for_each_neighbor(v.nb, i, p.re_n, [&](int j, Vec3, real) {
+          if (in_solve(v.kind[j])) base = fmin(base, gradient_pressure(v.pressure[j], clip));
+        });
+      const real sign = p.gradient == GRADIENT_KOSHIZUKA ? -1.0 : 1.0;
+      for_each_neighbor(v.nb, i, p.re_n, [&](int j, Vec3 d, real r) {
+        if (!in_solve(v.kind[j]) || r <= 0) return;
+        const real pj = gradient_pressure(v.pressure[j], clip);
+        g += ((pj + sign * base) / (r * r) * weight(r, p.re_n)) * d;
+      });
+      g = (-p.dim / (p.n0_n * p.density)) * g;
+    }
+    acc[i] = g;
+  }
+};
+
+// Stage 5b: u = u* + dt a; r = r* + dt (u - u*).
+struct Correct {
+  const Vec3* acc;
+  real dt;
+  Vec3* vel;
+  Vec3* pos;
+  MPS_HD void operator()(int i) const {
+    const Vec3 du = dt * acc[i];
+    vel[i] += du;
+    pos[i] += dt * du;
+  }
+};
+
+// Particles that left the domain (or whose position is not finite) are removed.
+struct MarkLeavers {
+  Grid grid;
+  const Vec3* pos;
+  std::uint8_t* kind;
+  MPS_HD void operator()(int i) const {
+    if (kind[i] == FLUID && grid.key(pos[i]) == grid.num_cells()) kind[i] = REMOVED;
+  }
+};
+
+}  // namespace mps

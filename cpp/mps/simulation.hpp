@@ -1,0 +1,307 @@
+// The simulation on one execution backend. step() is the table of contents of
+// the method (SPEC section 1); every stage is a named, timed call.
+#pragma once
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "mps/lattice.hpp"
+#include "mps/operators.hpp"
+#include "mps/sampling.hpp"
+#include "neighbors/binning.hpp"
+#include "solver/pcg.hpp"
+
+namespace mps {
+
+struct StepInfo {
+  real time = 0, dt = 0;
+  long step = 0;
+  int ppe_iterations = 0;
+  real ppe_residual = 0;
+  bool ppe_converged = true;
+  real max_speed = 0, courant = 0;
+  int active = 0;
+  long removed = 0;
+  bool rebinned = false;
+};
+
+struct NeighborStats {
+  int min = 0, max = 0;
+  double mean = 0;
+};
+
+struct InitialState {
+  std::vector<Vec3> pos, vel;
+  std::vector<real> pressure;
+  std::vector<std::uint8_t> kind;
+  std::vector<int> id;
+};
+
+template <class Exec>
+class Simulation {
+  template <class T>
+  using vec = typename Exec::template vector<T>;
+
+ public:
+  // courant <= 0: fixed dt = dt_max; else dt = min(dt_max, courant l0 / max speed).
+  Simulation(const Params& params, const Grid& grid, const InitialState& s, real dt_max, real courant)
+      : p_(params), grid_(grid), dt_max_(dt_max), courant_(courant) {
+    if (grid_.h < std::fmax(p_.re_n, p_.re_lap))
+      throw std::invalid_argument("grid cell size is smaller than the largest influence radius");
+    n_ = int(s.pos.size());
+    upload(pos_, s.pos);
+    upload(vel_, s.vel);
+    upload(pressure_, s.pressure);
+    upload(kind_, s.kind);
+    upload(id_, s.id);
+    for (auto* v : {&pnd_, &rhs_, &diag_, &tmp_real_}) v->resize(n_);
+    for (auto* v : {&vel_star_, &tmp_vec_}) v->resize(n_);
+    surface_.resize(n_);
+    tmp_u8_.resize(n_);
+    key_.resize(n_); key_sorted_.resize(n_);
+    perm_.resize(n_); tmp_int_.resize(n_); row_count_.resize(n_); row_ptr_.resize(n_ + 1);
+    cell_offset_.resize(std::size_t(grid_.num_cells()) + 2);
+    bin();
+    number_density();  // so that the initial state has n and the surface flag
+    free_surface();
+  }
+
+  StepInfo step() {
+    const real dt = choose_dt();
+    stage("neighbor_search", [&] { bin(); });
+    stage("viscosity_gravity", [&] { predict(dt); });
+    stage("collision", [&] { collide(dt); });
+    stage("neighbor_search", [&] { rebin_if_moved(dt); });
+    stage("number_density", [&] { number_density(); });
+    stage("free_surface", [&] { free_surface(); });
+    stage("ppe_assembly", [&] { assemble_ppe(dt); });
+    stage("ppe_solve", [&] { solve_ppe(); });
+    stage("pressure_gradient", [&] { correct(dt); });
+    info_.time += dt;
+    info_.dt = dt;
+    ++info_.step;
+    return info_;
+  }
+
+  // ---- the stages ----
+  // Sort particles by cell (removed ones last) and rebuild the cell ranges.
+  void bin() {
+    Exec::for_each(n_, ComputeCellKey{grid_, pos_.data(), kind_.data(), key_.data()});
+    Exec::sort_by_key(key_.data(), key_sorted_.data(), perm_.data(), n_, grid_.num_cells());
+    std::swap(key_, key_sorted_);
+    gather(pos_, tmp_vec_);
+    gather(vel_, tmp_vec_);
+    gather(pressure_, tmp_real_);
+    gather(kind_, tmp_u8_);
+    gather(id_, tmp_int_);
+    Exec::for_each(n_ + 1, CellOffsets{key_.data(), n_, grid_.num_cells(), cell_offset_.data()});
+    int active = 0;
+    Exec::download(cell_offset_, &active, 1, grid_.num_cells());
+    info_.removed += n_ - active;
+    n_ = active;
+    info_.active = n_;
+  }
+
+  void predict(real dt) {
+    Exec::for_each(n_, PredictVelocity{view(), p_, dt, vel_star_.data()});
+    std::swap(vel_, vel_star_);
+    Exec::for_each(n_, Advect{kind_.data(), vel_.data(), dt, pos_.data()});
+  }
+
+  void collide(real dt) {
+    if (p_.collision_distance <= 0) return;
+    Exec::for_each(n_, CollisionImpulse{view(), p_, tmp_vec_.data()});
+    Exec::for_each(n_, ApplyVelocityChange{tmp_vec_.data(), dt, vel_.data(), pos_.data()});
+  }
+
+  // Neighbours stay exact while no particle moved more than skin/2 since binning.
+  void rebin_if_moved(real dt) {
+    const real umax = max_fluid_speed();
+    info_.rebinned = 2 * dt * umax > p_.skin;
+    if (info_.rebinned) bin();
+  }
+
+  void number_density() {
+    Exec::for_each(n_, NumberDensity{neighbors(), kind_.data(), p_.re_n, pnd_.data()});
+  }
+
+  void free_surface() { Exec::for_each(n_, FreeSurface{view(), p_, surface_.data()}); }
+
+  void assemble_ppe(real dt) {
+    const ParticleView v = view();
+    Exec::for_each(n_, PpeSource{v, p_, dt, rhs_.data()});
+    Exec::for_each(n_, PpeRowCount{v, p_, row_count_.data()});
+    Exec::exclusive_scan(row_count_.data(), row_ptr_.data(), n_);
+    int nnz = 0;
+    Exec::download(row_ptr_, &nnz, 1, n_);
+    if (int(col_.size()) < nnz) {
+      col_.resize(std::size_t(nnz * 1.2) + 16);
+      val_.resize(col_.size());
+    }
+    Exec::for_each(n_, PpeRowFill{v, p_, dt, row_ptr_.data(), col_.data(), val_.data(), diag_.data()});
+  }
+
+  void solve_ppe() {
+    const CsrMatrix A{row_ptr_.data(), col_.data(), val_.data(), diag_.data()};
+    const SolveInfo s = pcg_.solve(A, rhs_.data(), pressure_.data(), n_, p_.solver_tolerance,
+                                   p_.solver_max_iterations);
+    info_.ppe_iterations = s.iterations;
+    info_.ppe_residual = s.residual;
+    info_.ppe_converged = s.converged;
+    ppe_iterations_total_ += s.iterations;
+  }
+
+  void correct(real dt) {
+    Exec::for_each(n_, PressureAcceleration{view(), p_, tmp_vec_.data()});
+    Exec::for_each(n_, Correct{tmp_vec_.data(), dt, vel_.data(), pos_.data()});
+    Exec::for_each(n_, MarkLeavers{grid_, pos_.data(), kind_.data()});
+  }
+
+  // ---- observers ----
+  // Kernel-weighted pressure (fluid and wall particles) at points: sum W P / sum W.
+  std::vector<real> sample_pressure(const std::vector<Vec3>& points) {
+    return sample(points, [&](const Vec3* x, real* out, int m) {
+      Exec::for_each(m, SamplePressure{view(), p_.re_n, x, out});
+    });
+  }
+  // Particle number density (all kinds) at points, in units of n0.
+  std::vector<real> sample_density(const std::vector<Vec3>& points) {
+    return sample(points, [&](const Vec3* x, real* out, int m) {
+      Exec::for_each(m, SampleDensity{neighbors(), p_.re_n, p_.n0_n, x, out});
+    });
+  }
+
+  template <class T>
+  std::vector<T> host_copy(const vec<T>& v) const {
+    std::vector<T> h(n_);
+    if (n_) Exec::download(v, h.data(), n_, 0);
+    return h;
+  }
+  std::vector<Vec3> positions() const { return host_copy(pos_); }
+  std::vector<Vec3> velocities() const { return host_copy(vel_); }
+  std::vector<real> pressures() const { return host_copy(pressure_); }
+  std::vector<real> number_densities() const { return host_copy(pnd_); }
+  std::vector<std::uint8_t> kinds() const { return host_copy(kind_); }
+  std::vector<std::uint8_t> surface_flags() const { return host_copy(surface_); }
+  std::vector<int> ids() const { return host_copy(id_); }
+
+  // Neighbour counts within re of fluid and wall particles.
+  NeighborStats neighbor_stats(real re) {
+    Exec::for_each(n_, CountNeighbors{neighbors(), kind_.data(), re, row_count_.data()});
+    const int* c = row_count_.data();
+    const std::uint8_t* k = kind_.data();
+    const auto cnt = Exec::reduce(n_, Triple{1 << 30, 0, 0, 0}, CountStat{c, k}, MergeTriple{});
+    return {cnt.n ? cnt.lo : 0, cnt.hi, cnt.n ? double(cnt.sum) / cnt.n : 0.0};
+  }
+
+  real max_fluid_speed() { return std::sqrt(Exec::reduce(n_, real(0), FluidSpeed2{kind_.data(), vel_.data()}, Max{})); }
+
+  const StepInfo& info() const { return info_; }
+  const Params& params() const { return p_; }
+  const Grid& grid() const { return grid_; }
+  long ppe_iterations_total() const { return ppe_iterations_total_; }
+  const std::map<std::string, double>& stage_seconds() const { return seconds_; }
+  void set_clock(real time, long step) { info_.time = time; info_.step = step; }
+  void set_removed(long removed) { info_.removed = removed; }
+
+ private:
+  struct Max {
+    MPS_HD real operator()(real a, real b) const { return a > b ? a : b; }
+  };
+  struct FluidSpeed2 {
+    const std::uint8_t* kind;
+    const Vec3* vel;
+    MPS_HD real operator()(int i) const {
+      const real s = norm2(vel[i]);
+      return kind[i] == FLUID ? (s == s ? s : real(INFINITY)) : real(0);  // NaN counts as infinite
+    }
+  };
+  struct Triple {
+    int lo, hi;
+    long sum;
+    long n;
+  };
+  struct CountStat {
+    const int* c;
+    const std::uint8_t* k;
+    MPS_HD Triple operator()(int i) const {
+      return in_solve(k[i]) ? Triple{c[i], c[i], c[i], 1} : Triple{1 << 30, 0, 0, 0};
+    }
+  };
+  struct MergeTriple {
+    MPS_HD Triple operator()(Triple a, Triple b) const {
+      return {a.lo < b.lo ? a.lo : b.lo, a.hi > b.hi ? a.hi : b.hi, a.sum + b.sum, a.n + b.n};
+    }
+  };
+
+  real choose_dt() {
+    const real umax = max_fluid_speed();
+    info_.max_speed = umax;
+    if (!std::isfinite(umax)) throw std::runtime_error("non-finite fluid velocity at step " + std::to_string(info_.step));
+    real dt = dt_max_;
+    if (courant_ > 0 && umax > 0) dt = std::fmin(dt_max_, courant_ * p_.l0 / umax);
+    info_.courant = umax * dt / p_.l0;
+    return dt;
+  }
+
+  template <class F>
+  void stage(const char* name, F&& f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    Exec::synchronize();
+    seconds_[name] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+
+  // v = v[perm], through a scratch array of the same type (then swapped in).
+  template <class T>
+  void gather(vec<T>& v, vec<T>& tmp) {
+    if (int(tmp.size()) < n_) tmp.resize(n_);
+    Exec::for_each(n_, Gather<T>{v.data(), perm_.data(), tmp.data()});
+    std::swap(v, tmp);
+  }
+
+  template <class T>
+  void upload(vec<T>& v, const std::vector<T>& h) {
+    v.resize(h.size());
+    if (!h.empty()) Exec::upload(v, h.data(), int(h.size()));
+  }
+
+  template <class Launch>
+  std::vector<real> sample(const std::vector<Vec3>& points, Launch&& launch) {
+    const int m = int(points.size());
+    std::vector<real> out(m);
+    if (!m) return out;
+    vec<Vec3> x;
+    vec<real> y(m);
+    upload(x, points);
+    launch(x.data(), y.data(), m);
+    Exec::download(y, out.data(), m, 0);
+    return out;
+  }
+
+  NeighborView neighbors() const {
+    return NeighborView{grid_, pos_.data(), key_.data(), cell_offset_.data(), cell_offset_.data() + 1};
+  }
+  ParticleView view() const {
+    return ParticleView{neighbors(), vel_.data(), pressure_.data(), pnd_.data(), kind_.data(), surface_.data()};
+  }
+
+  Params p_;
+  Grid grid_;
+  real dt_max_, courant_;
+  int n_ = 0;
+  vec<Vec3> pos_, vel_, vel_star_, tmp_vec_;
+  vec<real> pressure_, pnd_, rhs_, diag_, val_, tmp_real_;
+  vec<std::uint8_t> kind_, surface_, tmp_u8_;
+  vec<int> id_, perm_, tmp_int_, row_count_, row_ptr_, col_, cell_offset_;
+  vec<std::uint32_t> key_, key_sorted_;
+  Pcg<Exec> pcg_;
+  StepInfo info_;
+  long ppe_iterations_total_ = 0;
+  std::map<std::string, double> seconds_;
+};
+
+}  // namespace mps

@@ -1,0 +1,41 @@
+// Functors of the binning pass (one source for both backends).
+#pragma once
+#include "neighbors/grid.hpp"
+#include "particles/kinds.hpp"
+
+namespace mps {
+
+struct ComputeCellKey {
+  Grid grid;
+  const Vec3* pos;
+  const std::uint8_t* kind;
+  std::uint32_t* key;
+  MPS_HD void operator()(int i) const {
+    // Removed particles and those outside the domain go to the sentinel cell.
+    key[i] = kind[i] == REMOVED ? grid.num_cells() : grid.key(pos[i]);
+  }
+};
+
+// offset[c] = first sorted index with key >= c, for every c in [0, num_cells + 1],
+// so that empty cells get empty ranges and a row of cells is one range.
+struct CellOffsets {
+  const std::uint32_t* key;  // sorted
+  int n;
+  std::uint32_t num_cells;
+  int* offset;
+  MPS_HD void operator()(int i) const {
+    const std::uint32_t lo = i == 0 ? 0 : key[i - 1] + 1;
+    const std::uint32_t hi = i == n ? num_cells + 1 : key[i];
+    for (std::uint32_t c = lo; c <= hi && c <= num_cells + 1; ++c) offset[c] = i;
+  }
+};
+
+template <class T>
+struct Gather {
+  const T* src;
+  const int* perm;
+  T* dst;
+  MPS_HD void operator()(int i) const { dst[i] = src[perm[i]]; }
+};
+
+}  // namespace mps

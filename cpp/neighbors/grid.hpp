@@ -1,0 +1,91 @@
+// Uniform cell grid. Particles are sorted by cell every binning, so a cell is a
+// contiguous index range [cell_start, cell_end). The cell size is at least the
+// largest influence radius plus a skin, so all neighbours of a particle lie in
+// the 3x3(x3) block around its binned cell as long as no particle has moved
+// more than skin/2 since binning (the step re-bins when that would fail).
+#pragma once
+#include <cstdint>
+
+#include "exec/hd.hpp"
+#include "particles/vec.hpp"
+
+namespace mps {
+
+struct Grid {
+  Vec3 origin;   // lower corner of the domain
+  real h;        // cell size
+  int nx, ny, nz;
+  int dim;
+
+  MPS_HD_INLINE std::uint32_t num_cells() const { return std::uint32_t(nx) * ny * nz; }
+  // Cell key of a position; num_cells() (the sentinel) when outside the domain.
+  MPS_HD_INLINE std::uint32_t key(Vec3 p) const {
+    const int ix = int(floor((p.x - origin.x) / h));
+    const int iy = int(floor((p.y - origin.y) / h));
+    const int iz = dim == 3 ? int(floor((p.z - origin.z) / h)) : 0;
+    if (!(ix >= 0 && ix < nx && iy >= 0 && iy < ny && iz >= 0 && iz < nz)) return num_cells();
+    return std::uint32_t((iz * ny + iy) * nx + ix);
+  }
+};
+
+// The read-only view of a binned particle set that neighbour loops need.
+struct NeighborView {
+  Grid grid;
+  const Vec3* pos;
+  const std::uint32_t* key;  // binned cell of each particle
+  const int* cell_start;
+  const int* cell_end;
+};
+
+// Calls f(j, d, r) for every particle j != i with r = |d| < re, d = x_j - x_i.
+template <class F>
+MPS_HD_INLINE void for_each_neighbor(const NeighborView& nv, int i, real re, F&& f) {
+  const Grid& g = nv.grid;
+  const std::uint32_t c = nv.key[i];
+  const int ix = int(c % std::uint32_t(g.nx));
+  const int iy = int((c / std::uint32_t(g.nx)) % std::uint32_t(g.ny));
+  const int iz = int(c / (std::uint32_t(g.nx) * std::uint32_t(g.ny)));
+  const Vec3 xi = nv.pos[i];
+  const real re2 = re * re;
+  const int z0 = iz > 0 ? iz - 1 : 0, z1 = iz + 1 < g.nz ? iz + 1 : g.nz - 1;
+  const int y0 = iy > 0 ? iy - 1 : 0, y1 = iy + 1 < g.ny ? iy + 1 : g.ny - 1;
+  const int x0 = ix > 0 ? ix - 1 : 0, x1 = ix + 1 < g.nx ? ix + 1 : g.nx - 1;
+  for (int z = z0; z <= z1; ++z)
+    for (int y = y0; y <= y1; ++y) {
+      // The x-neighbours of a row are consecutive cells, hence one index range.
+      const int row = (z * g.ny + y) * g.nx;
+      const int jb = nv.cell_start[row + x0], je = nv.cell_end[row + x1];
+      for (int j = jb; j < je; ++j) {
+        if (j == i) continue;
+        const Vec3 d = nv.pos[j] - xi;
+        const real r2 = norm2(d);
+        if (r2 < re2) f(j, d, sqrt(r2));
+      }
+    }
+}
+
+// Same loop around an arbitrary point (probes, gauges); no particle is skipped.
+template <class F>
+MPS_HD_INLINE void for_each_near_point(const NeighborView& nv, Vec3 x, real re, F&& f) {
+  const Grid& g = nv.grid;
+  const int ix = int(floor((x.x - g.origin.x) / g.h));
+  const int iy = int(floor((x.y - g.origin.y) / g.h));
+  const int iz = g.dim == 3 ? int(floor((x.z - g.origin.z) / g.h)) : 0;
+  const real re2 = re * re;
+  for (int z = iz - 1; z <= iz + 1; ++z) {
+    if (z < 0 || z >= g.nz) continue;
+    for (int y = iy - 1; y <= iy + 1; ++y) {
+      if (y < 0 || y >= g.ny) continue;
+      const int xa = ix - 1 < 0 ? 0 : ix - 1, xb = ix + 1 >= g.nx ? g.nx - 1 : ix + 1;
+      if (xa > xb) continue;
+      const int row = (z * g.ny + y) * g.nx;
+      for (int j = nv.cell_start[row + xa]; j < nv.cell_end[row + xb]; ++j) {
+        const Vec3 d = nv.pos[j] - x;
+        const real r2 = norm2(d);
+        if (r2 < re2) f(j, d, sqrt(r2));
+      }
+    }
+  }
+}
+
+}  // namespace mps

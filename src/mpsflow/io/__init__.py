@@ -1,0 +1,1 @@
+"""Result files: particle snapshots for ParaView, CSV series, JSON summaries."""
