@@ -15,6 +15,7 @@ using namespace mps;
 namespace {
 
 using Points = nb::ndarray<const double, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
+using Scalars = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 
 std::vector<Vec3> to_vec3(const Points& a) {
   std::vector<Vec3> v(a.shape(0));
@@ -149,6 +150,19 @@ NB_MODULE(_core, m) {
       .def("ids", [](Solver& s) { return to_numpy(s.ids()); })
       .def("sample_pressure", [](Solver& s, const Points& x) { return to_numpy(s.sample_pressure(to_vec3(x))); })
       .def("sample_density", [](Solver& s, const Points& x) { return to_numpy(s.sample_density(to_vec3(x))); })
+      .def("evaluate_operators",
+           [](Solver& s, Scalars scalar, const Points& vector, Scalars pressure) {
+             std::vector<real> lap, div;
+             std::vector<Vec3> grad;
+             s.evaluate_operators(std::vector<real>(scalar.data(), scalar.data() + scalar.shape(0)),
+                                  to_vec3(vector),
+                                  std::vector<real>(pressure.data(), pressure.data() + pressure.shape(0)), lap, div,
+                                  grad);
+             return nb::make_tuple(to_numpy(std::move(lap)), to_numpy(std::move(div)), to_numpy(std::move(grad), 3));
+           },
+           "scalar"_a, "vector"_a, "pressure"_a,
+           "Test hook: (Laplacian of scalar, divergence of vector, gradient of pressure) per particle, "
+           "in the current particle order; the pressure becomes the solver's pressure.")
       .def("stage_seconds", &Solver::stage_seconds)
       .def("ppe_iterations_total", &Solver::ppe_iterations_total)
       .def("neighbor_stats",

@@ -27,6 +27,9 @@ class Solver {
   virtual std::map<std::string, double> stage_seconds() const = 0;
   virtual long ppe_iterations_total() const = 0;
   virtual NeighborStats neighbor_stats(real re) = 0;
+  virtual void evaluate_operators(const std::vector<real>& scalar, const std::vector<Vec3>& vector,
+                                  const std::vector<real>& pressure, std::vector<real>& lap,
+                                  std::vector<real>& div, std::vector<Vec3>& grad) = 0;
   virtual void set_clock(real time, long step, long removed) = 0;
   virtual const char* backend() const = 0;
 };
@@ -50,6 +53,11 @@ class SolverOn final : public Solver {
   std::map<std::string, double> stage_seconds() const override { return sim_.stage_seconds(); }
   long ppe_iterations_total() const override { return sim_.ppe_iterations_total(); }
   NeighborStats neighbor_stats(real re) override { return sim_.neighbor_stats(re); }
+  void evaluate_operators(const std::vector<real>& scalar, const std::vector<Vec3>& vector,
+                          const std::vector<real>& pressure, std::vector<real>& lap, std::vector<real>& div,
+                          std::vector<Vec3>& grad) override {
+    sim_.evaluate_operators(scalar, vector, pressure, lap, div, grad);
+  }
   void set_clock(real time, long step, long removed) override {
     sim_.set_clock(time, step);
     sim_.set_removed(removed);

@@ -7,6 +7,49 @@
 
 namespace mps {
 
+// ---- the operators, for particle i over its neighbours j ----
+
+// Koshizuka's Laplacian 2D/(n0 lambda0) sum (phi_j - phi_i) W over every kind.
+template <class T>
+MPS_HD_INLINE T laplacian(const NeighborView& nb, const Params& p, int i, const T* phi) {
+  T s = phi[i] - phi[i];  // zero of the field's type
+  const T pi = phi[i];
+  for_each_neighbor(nb, i, p.re_lap, [&](int j, Vec3, real r) { s += weight(r, p.re_lap) * (phi[j] - pi); });
+  return (2.0 * p.dim / (p.n0_lap * p.lambda0)) * s;
+}
+
+// D/n0 sum (u_j - u_i).(r_j - r_i) / r^2 W.
+MPS_HD_INLINE real divergence(const NeighborView& nb, const Params& p, int i, const Vec3* u) {
+  const Vec3 ui = u[i];
+  real s = 0;
+  for_each_neighbor(nb, i, p.re_n, [&](int j, Vec3 d, real r) {
+    if (r > 0) s += dot(u[j] - ui, d) / (r * r) * weight(r, p.re_n);
+  });
+  return p.dim / p.n0_n * s;
+}
+
+MPS_HD_INLINE real gradient_pressure(real p, bool clip) { return clip && p < 0 ? 0 : p; }
+
+// D/n0 sum (P_j + P_i) (r_j - r_i) / r^2 W (symmetric form) or with P_j - min P
+// (Koshizuka's form), over fluid and wall neighbours (dummies have no pressure).
+MPS_HD_INLINE Vec3 pressure_gradient(const ParticleView& v, const Params& p, int i, bool clip) {
+  const real pi = gradient_pressure(v.pressure[i], clip);
+  real base = pi;  // P_i in the symmetric form, min_j P_j in Koshizuka's
+  if (p.gradient == GRADIENT_KOSHIZUKA)
+    for_each_neighbor(v.nb, i, p.re_n, [&](int j, Vec3, real) {
+      if (in_solve(v.kind[j])) base = fmin(base, gradient_pressure(v.pressure[j], clip));
+    });
+  const real sign = p.gradient == GRADIENT_KOSHIZUKA ? -1.0 : 1.0;
+  Vec3 g{0, 0, 0};
+  for_each_neighbor(v.nb, i, p.re_n, [&](int j, Vec3 d, real r) {
+    if (!in_solve(v.kind[j]) || r <= 0) return;
+    g += ((gradient_pressure(v.pressure[j], clip) + sign * base) / (r * r) * weight(r, p.re_n)) * d;
+  });
+  return (p.dim / p.n0_n) * g;
+}
+
+// ---- the stages ----
+
 // Stage 1: u* = u + dt (nu lap(u) + g) for fluid; walls stay at rest.
 struct PredictVelocity {
   ParticleView v;
@@ -18,13 +61,7 @@ struct PredictVelocity {
       vel_star[i] = v.vel[i];
       return;
     }
-    const Vec3 ui = v.vel[i];
-    Vec3 lap{0, 0, 0};
-    for_each_neighbor(v.nb, i, p.re_lap, [&](int j, Vec3, real r) {
-      lap += weight(r, p.re_lap) * (v.vel[j] - ui);
-    });
-    const real c = 2.0 * p.dim / (p.n0_lap * p.lambda0) * p.viscosity;
-    vel_star[i] = ui + dt * (c * lap + p.gravity);
+    vel_star[i] = v.vel[i] + dt * (p.viscosity * laplacian(v.nb, p, i, v.vel) + p.gravity);
   }
 };
 
@@ -125,12 +162,7 @@ struct PpeSource {
       rhs[i] = 0;
       return;
     }
-    const Vec3 ui = v.vel[i];
-    real div = 0;
-    for_each_neighbor(v.nb, i, p.re_n, [&](int j, Vec3 d, real r) {
-      if (r > 0) div += dot(v.vel[j] - ui, d) / (r * r) * weight(r, p.re_n);
-    });
-    div *= p.dim / p.n0_n;
+    const real div = divergence(v.nb, p, i, v.vel);
     const real b = (1.0 - p.gamma) * p.density / dt * div -
                    p.gamma * p.density / (dt * dt) * (v.pnd[i] - p.n0_n) / p.n0_n;
     rhs[i] = -b;
@@ -183,32 +215,14 @@ struct PpeRowFill {
   }
 };
 
-MPS_HD_INLINE real gradient_pressure(real p, bool clip) { return clip && p < 0 ? 0 : p; }
-
 // Stage 5a: pressure gradient at fluid particles, as an acceleration -grad(P)/rho.
 struct PressureAcceleration {
   ParticleView v;
   Params p;
   Vec3* acc;
   MPS_HD void operator()(int i) const {
-    Vec3 g{0, 0, 0};
-    if (v.kind[i] == FLUID) {
-      const bool clip = p.clip_negative_pressure;
-      const real pi = gradient_pressure(v.pressure[i], clip);
-      real base = pi;  // P_i in the symmetric form, min_j P_j in Koshizuka's
-      if (p.gradient == GRADIENT_KOSHIZUKA)
-        for_each_neighbor(v.nb, i, p.re_n, [&](int j, Vec3, real) {
-          if (in_solve(v.kind[j])) base = fmin(base, gradient_pressure(v.pressure[j], clip));
-        });
-      const real sign = p.gradient == GRADIENT_KOSHIZUKA ? -1.0 : 1.0;
-      for_each_neighbor(v.nb, i, p.re_n, [&](int j, Vec3 d, real r) {
-        if (!in_solve(v.kind[j]) || r <= 0) return;
-        const real pj = gradient_pressure(v.pressure[j], clip);
-        g += ((pj + sign * base) / (r * r) * weight(r, p.re_n)) * d;
-      });
-      g = (-p.dim / (p.n0_n * p.density)) * g;
-    }
-    acc[i] = g;
+    acc[i] = v.kind[i] == FLUID ? (-1.0 / p.density) * pressure_gradient(v, p, i, p.clip_negative_pressure)
+                                : Vec3{0, 0, 0};
   }
 };
 
@@ -232,6 +246,22 @@ struct MarkLeavers {
   std::uint8_t* kind;
   MPS_HD void operator()(int i) const {
     if (kind[i] == FLUID && grid.key(pos[i]) == grid.num_cells()) kind[i] = REMOVED;
+  }
+};
+
+// Test hook: the operators applied to given fields on the current particles
+// (pressure taken from the view, gradient without clipping).
+struct EvaluateOperators {
+  ParticleView v;
+  Params p;
+  const real* scalar;
+  const Vec3* vector;
+  real *lap, *div;
+  Vec3* grad;
+  MPS_HD void operator()(int i) const {
+    lap[i] = laplacian(v.nb, p, i, scalar);
+    div[i] = divergence(v.nb, p, i, vector);
+    grad[i] = pressure_gradient(v, p, i, false);
   }
 };
 

@@ -174,6 +174,22 @@ class Simulation {
     });
   }
 
+  // Test hook: Laplacian of `scalar`, divergence of `vector` and the gradient
+  // of `pressure` (which becomes the pressure state), in the current order.
+  void evaluate_operators(const std::vector<real>& scalar, const std::vector<Vec3>& vector,
+                          const std::vector<real>& pressure, std::vector<real>& lap, std::vector<real>& div,
+                          std::vector<Vec3>& grad) {
+    vec<real> s, l(n_), d(n_);
+    vec<Vec3> u, g(n_);
+    upload(s, scalar);
+    upload(u, vector);
+    upload(pressure_, pressure);
+    Exec::for_each(n_, EvaluateOperators{view(), p_, s.data(), u.data(), l.data(), d.data(), g.data()});
+    lap = host_copy(l);
+    div = host_copy(d);
+    grad = host_copy(g);
+  }
+
   template <class T>
   std::vector<T> host_copy(const vec<T>& v) const {
     std::vector<T> h(n_);

@@ -1,0 +1,23 @@
+"""Shared helpers for the physics tests."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+VALIDATION = ROOT.parent / "shared" / "validation"
+
+
+def case_text(body: str, dim: int, name: str = "t", spacing: float = 0.01, end: float = 0.1,
+              dt: float = 5e-4) -> str:
+    return (f'[case]\nname = "{name}"\ndimension = {dim}\n[particles]\nspacing = {spacing}\n'
+            f"[time]\nend = {end}\ndt = {dt}\n" + body)
+
+
+@pytest.fixture
+def validation_dir() -> Path:
+    if not VALIDATION.is_dir():
+        pytest.skip(f"validation data not found at {VALIDATION}")
+    return VALIDATION
