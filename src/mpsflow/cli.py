@@ -65,7 +65,9 @@ def cmd_cases(a) -> int:
 
 
 def parser() -> argparse.ArgumentParser:
+    from . import __version__
     ap = argparse.ArgumentParser(prog="mpsflow", description="Semi-implicit MPS free-surface flow solver")
+    ap.add_argument("--version", action="version", version=f"mpsflow {__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="run a case")
     _add_case_args(r)
