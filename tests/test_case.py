@@ -1,21 +1,13 @@
 """Tests for mpsflow.case: TOML case files, defaults, validation messages, --set overrides."""
-import importlib.util
 import json
 import re
-import sys
 from pathlib import Path
 
 import pytest
 
+from mpsflow import case as C
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "src"))
-try:
-    from mpsflow import case as C
-except ImportError:  # the package __init__ may need the compiled core; case.py itself does not
-    _spec = importlib.util.spec_from_file_location("mpsflow_case_isolated", ROOT / "src/mpsflow/case.py")
-    C = importlib.util.module_from_spec(_spec)
-    sys.modules[_spec.name] = C
-    _spec.loader.exec_module(C)
 
 BASE = """\
 [case]
