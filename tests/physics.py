@@ -15,10 +15,10 @@ def shipped(name: str) -> str:
     return str(resources.files("mpsflow") / "cases" / f"{name}.toml")
 
 
-def start(name: str, overrides=(), threads: int = 2):
+def start(name: str, overrides=(), threads: int = 2, backend: str = "cpu"):
     case = load_case(shipped(name), list(overrides))
     model = build_model(case.raw)
-    return case, model, make_solver(model, threads=threads)
+    return case, model, make_solver(model, backend, threads)
 
 
 def fluid(solver):

@@ -17,8 +17,8 @@ A, G = 0.05715, 9.81
 GATE_SHIFT = 0.175
 
 
-def front_history(overrides):
-    case, model, s = start("dambreak2d", overrides)
+def front_history(overrides, backend="cpu"):
+    case, model, s = start("dambreak2d", overrides, backend=backend)
     n0, scale = model.lattice["n0_n"], np.sqrt(2 * G / A)
     n_fluid = int(fluid(s).sum())
     T, Z = [0.0], [1.0]
@@ -31,10 +31,14 @@ def front_history(overrides):
 
 
 def test_surge_front_matches_martin_moyce(validation_dir):
+    check_front(validation_dir, "cpu")
+
+
+def check_front(validation_dir, backend):
     data = np.loadtxt(validation_dir / "martin_moyce_1952" / "surge_front_tabulated_ocellaris.csv",
                       delimiter=",", skiprows=1)
     T_exp, Z_exp = data[data[:, 0] <= 3.0].T
-    T, Z, s, n_fluid = front_history(["columns=20"])
+    T, Z, s, n_fluid = front_history(["columns=20"], backend)
     Z_sim = np.interp(T_exp - GATE_SHIFT, T, Z)
     err = np.abs(Z_sim - Z_exp) / Z_exp
     assert err.max() < 0.10, f"front error {err.max():.1%} at T = {T_exp[err.argmax()]}"

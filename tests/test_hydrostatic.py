@@ -15,8 +15,8 @@ from physics import fluid, start, vertical_line
 RHO, G = 1000.0, 9.81
 
 
-def settle_and_average(name, overrides, t_settle, t_end):
-    case, model, s = start(name, overrides)
+def settle_and_average(name, overrides, t_settle, t_end, backend="cpu"):
+    case, model, s = start(name, overrides, backend=backend)
     dim, l0 = model.dim, model.spacing
     depth, width = case.raw["parameters"]["depth"], case.raw["parameters"]["width"]
     H = depth + l0 / 2

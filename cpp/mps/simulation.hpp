@@ -40,6 +40,39 @@ struct InitialState {
   std::vector<int> id;
 };
 
+// Reductions of the simulation (at namespace scope: kernels cannot take private types).
+namespace sim_detail {
+struct Max {
+  MPS_HD real operator()(real a, real b) const { return a > b ? a : b; }
+};
+struct FluidSpeed2 {
+  const std::uint8_t* kind;
+  const Vec3* vel;
+  MPS_HD real operator()(int i) const {
+    const real s = norm2(vel[i]);
+    return kind[i] == FLUID ? (s == s ? s : real(INFINITY)) : real(0);  // NaN counts as infinite
+  }
+};
+struct Triple {
+  int lo, hi;
+  long sum;
+  long n;
+};
+struct CountStat {
+  const int* c;
+  const std::uint8_t* k;
+  MPS_HD Triple operator()(int i) const {
+    return in_solve(k[i]) ? Triple{c[i], c[i], c[i], 1} : Triple{1 << 30, 0, 0, 0};
+  }
+};
+struct MergeTriple {
+  MPS_HD Triple operator()(Triple a, Triple b) const {
+    return {a.lo < b.lo ? a.lo : b.lo, a.hi > b.hi ? a.hi : b.hi, a.sum + b.sum, a.n + b.n};
+  }
+};
+
+}  // namespace sim_detail
+
 template <class Exec>
 class Simulation {
   template <class T>
@@ -209,11 +242,11 @@ class Simulation {
     Exec::for_each(n_, CountNeighbors{neighbors(), kind_.data(), re, row_count_.data()});
     const int* c = row_count_.data();
     const std::uint8_t* k = kind_.data();
-    const auto cnt = Exec::reduce(n_, Triple{1 << 30, 0, 0, 0}, CountStat{c, k}, MergeTriple{});
+    const auto cnt = Exec::reduce(n_, sim_detail::Triple{1 << 30, 0, 0, 0}, sim_detail::CountStat{c, k}, sim_detail::MergeTriple{});
     return {cnt.n ? cnt.lo : 0, cnt.hi, cnt.n ? double(cnt.sum) / cnt.n : 0.0};
   }
 
-  real max_fluid_speed() { return std::sqrt(Exec::reduce(n_, real(0), FluidSpeed2{kind_.data(), vel_.data()}, Max{})); }
+  real max_fluid_speed() { return std::sqrt(Exec::reduce(n_, real(0), sim_detail::FluidSpeed2{kind_.data(), vel_.data()}, sim_detail::Max{})); }
 
   const StepInfo& info() const { return info_; }
   const Params& params() const { return p_; }
@@ -224,35 +257,6 @@ class Simulation {
   void set_removed(long removed) { info_.removed = removed; }
 
  private:
-  struct Max {
-    MPS_HD real operator()(real a, real b) const { return a > b ? a : b; }
-  };
-  struct FluidSpeed2 {
-    const std::uint8_t* kind;
-    const Vec3* vel;
-    MPS_HD real operator()(int i) const {
-      const real s = norm2(vel[i]);
-      return kind[i] == FLUID ? (s == s ? s : real(INFINITY)) : real(0);  // NaN counts as infinite
-    }
-  };
-  struct Triple {
-    int lo, hi;
-    long sum;
-    long n;
-  };
-  struct CountStat {
-    const int* c;
-    const std::uint8_t* k;
-    MPS_HD Triple operator()(int i) const {
-      return in_solve(k[i]) ? Triple{c[i], c[i], c[i], 1} : Triple{1 << 30, 0, 0, 0};
-    }
-  };
-  struct MergeTriple {
-    MPS_HD Triple operator()(Triple a, Triple b) const {
-      return {a.lo < b.lo ? a.lo : b.lo, a.hi > b.hi ? a.hi : b.hi, a.sum + b.sum, a.n + b.n};
-    }
-  };
-
   real choose_dt() {
     const real umax = max_fluid_speed();
     info_.max_speed = umax;

@@ -75,6 +75,10 @@ struct DotRZ {
   const real *r, *z;
   MPS_HD Pair operator()(int i) const { return {r[i] * r[i], r[i] * z[i]}; }
 };
+struct Zero {
+  real* x;
+  MPS_HD void operator()(int i) const { x[i] = 0; }
+};
 struct Direction {
   const real* z;
   real beta;
@@ -97,7 +101,7 @@ class Pcg {
     SolveInfo info;
     const real bb = Exec::reduce(n, real(0), Dot{b, b}, Add{});
     if (bb == 0) {  // nothing drives the pressure: P = 0
-      Exec::for_each(n, Scale0{x});
+      Exec::for_each(n, Zero{x});
       return info;
     }
     Exec::for_each(n, Start{A, b, x, r, z, p});
@@ -118,10 +122,6 @@ class Pcg {
   }
 
  private:
-  struct Scale0 {
-    real* x;
-    MPS_HD void operator()(int i) const { x[i] = 0; }
-  };
   vec r_, z_, p_, q_;
 };
 

@@ -124,6 +124,17 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "probe_interval": F("float", None, "Simulated time between rows of probes.csv and gauges.csv; "
                             "unset = every step.", "s", gt=0),
     },
+    "checkpoint": {
+        "every_steps": F("int", None, "Write a checkpoint every this many steps; unset = by wall time only.", ge=1),
+        "every_minutes": F("float", 10.0, "Write a checkpoint after this much wall time since the last one.",
+                           "min", gt=0),
+        "keep": F("int", 3, "Checkpoints kept (the newest); older ones are deleted.", ge=1),
+    },
+    "limits": {
+        "max_courant": F("float", 1.0, "Stop when the Courant number max|u| dt / l0 exceeds this.", gt=0),
+        "max_speed": F("float", None, "Stop when a fluid particle is faster than this; unset = no limit.",
+                       "m/s", gt=0),
+    },
     "container": {
         "min": F("vec", required=True, unit="m", doc="Lower inner corner (wall particles sit on it)."),
         "max": F("vec", required=True, unit="m", doc="Upper inner corner; every extent >= 2 l0."),
@@ -161,6 +172,8 @@ SECTION_DOCS = {
     "solver": "Pressure Poisson solver.",
     "domain": "Simulation domain; corners left unset are computed from the geometry.",
     "output": "Result files.",
+    "checkpoint": "Checkpoints for `mpsflow resume` (also written at the start, on Ctrl-C/SIGTERM and at the end).",
+    "limits": "Instability guards: a run that crosses them stops with a diagnostic.",
     "container": "Box with wall particles on its inner faces, minus the `open` ones (0..n).",
     "fluid_block": "Box filled with fluid particles (at least one).",
     "obstacle": "Solid box: wall layer on its surface, dummy layers inside (0..n).",
@@ -495,6 +508,8 @@ class Case:
     solver: Any
     domain: Any
     output: Any
+    checkpoint: Any
+    limits: Any
     container: tuple
     fluid_block: tuple
     obstacle: tuple

@@ -33,15 +33,26 @@ def _add_case_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--threads", type=int, default=0, help="CPU threads (default: all cores)")
 
 
-def cmd_run(a) -> int:
-    from .run import Simulation
-    case = load_case(case_path(a.case), a.overrides)
-    sim = Simulation(case, Path(a.out), a.backend, a.threads, a.overwrite, progress=not a.quiet)
-    s = sim.run()
+def _report(s: dict, out) -> int:
     print(f"{s['case']}: {s['status']}, {s['steps']} steps to t = {s['simulated_time']:.4g} s in "
           f"{s['wall_seconds']:.1f} s ({s['backend']}), mean PPE iterations {s['ppe_iterations']['mean']:.1f}; "
-          f"results in {a.out}")
+          f"results in {out}")
     return 0
+
+
+def cmd_run(a) -> int:
+    from .run import Simulation
+    if a.resume:
+        return _report(Simulation.resume(Path(a.out), a.threads, progress=not a.quiet).run(), a.out)
+    case = load_case(case_path(a.case), a.overrides)
+    sim = Simulation(case, Path(a.out), a.backend, a.threads, a.overwrite, progress=not a.quiet,
+                     overrides=a.overrides)
+    return _report(sim.run(), a.out)
+
+
+def cmd_resume(a) -> int:
+    from .run import Simulation
+    return _report(Simulation.resume(Path(a.out), a.threads, progress=not a.quiet).run(), a.out)
 
 
 def cmd_inspect(a) -> int:
@@ -75,7 +86,13 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--backend", default="cpu", choices=["cpu", "cuda", "auto"])
     r.add_argument("--overwrite", action="store_true", help="replace a non-empty result folder")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--resume", action="store_true", help="continue the run in --out from its newest checkpoint")
     r.set_defaults(func=cmd_run)
+    rs = sub.add_parser("resume", help="continue an interrupted run from its newest valid checkpoint")
+    rs.add_argument("out", help="the result folder of the run")
+    rs.add_argument("--threads", type=int, default=0, help="CPU threads (default: as the run was started)")
+    rs.add_argument("--quiet", action="store_true", help="no progress bar")
+    rs.set_defaults(func=cmd_resume)
     i = sub.add_parser("inspect", help="validate a case and report its particles without time stepping")
     _add_case_args(i)
     i.add_argument("--json", help="also write the report as JSON to this file")
@@ -87,10 +104,13 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from .run import RunError
+    from .run import RunError, RunInterrupted
     a = parser().parse_args(argv)
     try:
         return a.func(a)
+    except RunInterrupted as e:
+        print(f"mpsflow: {e}", file=sys.stderr)
+        return 130
     except (CaseError, RunError) as e:
         print(f"mpsflow: error: {e}", file=sys.stderr)
         return 2

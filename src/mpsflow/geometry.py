@@ -6,6 +6,10 @@ Conventions (docs/case-format.md):
 - A container's wall particles sit on its inner faces; dummy layers lie behind them.
   Water touching a wall therefore starts one spacing l0 inside it.
 - An obstacle is a solid box: wall particles on its surface, dummy layers inside.
+- Containers join: the solids of one container inside another's interior (or in
+  the wall thickness beyond another's open face) are removed, so an L-shaped
+  channel is two containers, and a channel open towards a reservoir cuts its
+  opening into the reservoir's wall.
 All generation is vectorised numpy; nothing loops over particles in Python.
 """
 from __future__ import annotations
@@ -57,11 +61,12 @@ def fluid_block(lo, hi, l0: float) -> np.ndarray:
 
 
 def _solid_axis(lo: float, hi: float, l0: float, layers: int, outward: bool) -> np.ndarray:
-    """Coordinates of one axis of a solid: lattice from lo, the face hi itself
-    (so that a box whose size is not a multiple of l0 still has both faces), and
-    `layers` extra layers beyond the faces when they grow outward (containers)."""
-    inner = lo + l0 * np.arange(math.floor((hi - lo) / l0 - 0.5 + _EPS) + 1)
-    axis = np.concatenate([inner, [hi]])
+    """Coordinates of one axis of a solid: both faces lo and hi, between them the
+    points of the global lattice k*l0 at least l0/2 from either face (one lattice
+    for all solids, so that the faces of joined boxes coincide), and `layers`
+    extra layers beyond the faces when they grow outward (containers)."""
+    k = np.arange(math.ceil((lo + 0.5 * l0) / l0 - _EPS), math.floor((hi - 0.5 * l0) / l0 + _EPS) + 1)
+    axis = np.concatenate([[lo], l0 * k, [hi]])
     if outward:
         axis = np.concatenate([lo - l0 * np.arange(layers, 0, -1), axis, hi + l0 * np.arange(1, layers + 1)])
     return axis
@@ -115,13 +120,41 @@ def _dedupe_solids(pts: np.ndarray, kind: np.ndarray, l0: float):
     return pts[~drop], kind[~drop]
 
 
+def _carve_region(c: dict, l0: float, layers: int) -> tuple[np.ndarray, np.ndarray]:
+    """The open interior of a container, extended through its open faces by the
+    wall thickness: solids of other containers there are removed, which joins
+    containers into one vessel (a channel through an opening of a reservoir)."""
+    lo, hi = np.array(c["min"], float), np.array(c["max"], float)
+    tol, reach = _EPS * l0, (layers + 1) * l0
+    lo_out, hi_out = lo + tol, hi - tol
+    for face in c.get("open", []):
+        a = "xyz".index(face[1])
+        if face[0] == "+":
+            hi_out[a] = hi[a] + reach
+        else:
+            lo_out[a] = lo[a] - reach
+    return lo_out, hi_out
+
+
+def _containers(raw: dict, l0: float, layers: int) -> tuple[list, list]:
+    boxes = raw.get("container", [])
+    parts = [container(c["min"], c["max"], c.get("open", []), l0, layers) for c in boxes]
+    regions = [_carve_region(c, l0, layers) for c in boxes]
+    solids, kinds = [], []
+    for i, (p, k) in enumerate(parts):
+        keep = np.ones(len(p), bool)
+        for j, (lo, hi) in enumerate(regions):
+            if j != i:
+                d = len(lo)
+                keep &= ~np.all((p[:, :d] > lo) & (p[:, :d] < hi), axis=1)
+        solids.append(p[keep])
+        kinds.append(k[keep])
+    return solids, kinds
+
+
 def build(raw: dict, l0: float, layers: int) -> ParticleSet:
     """All particles of a case (its merged raw dict), fluid first."""
-    solids, skinds = [], []
-    for c in raw.get("container", []):
-        p, k = container(c["min"], c["max"], c.get("open", []), l0, layers)
-        solids.append(p)
-        skinds.append(k)
+    solids, skinds = _containers(raw, l0, layers)
     for o in raw.get("obstacle", []):
         p, k = obstacle(o["min"], o["max"], l0, layers)
         solids.append(p)

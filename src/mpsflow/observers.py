@@ -34,6 +34,17 @@ class CsvSeries:
             self.writer.writerow(["time"] + names)
             self.file.flush()
 
+    @staticmethod
+    def truncate_after(path: Path, time: float) -> None:
+        """Drop the rows later than `time` (written after a checkpoint, before a crash)."""
+        if not Path(path).exists():
+            return
+        with open(path, newline="") as f:
+            rows = list(csv.reader(f))
+        keep = [rows[0]] + [r for r in rows[1:] if r and float(r[0]) <= time * (1 + 1e-12) + 1e-15]
+        with open(path, "w", newline="") as f:
+            csv.writer(f).writerows(keep)
+
     def write(self, time: float, values) -> None:
         self.writer.writerow([f"{time:.9g}"] + [f"{v:.9g}" for v in values])
         self.file.flush()

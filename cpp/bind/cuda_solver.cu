@@ -1,0 +1,22 @@
+// The CUDA instantiation of the simulation: the same physics source as the CPU.
+#include "bind/solver_api.hpp"
+#include "exec/cuda.cuh"
+
+namespace mps {
+
+std::string cuda_unavailable_reason() {
+  int count = 0;
+  const cudaError_t e = cudaGetDeviceCount(&count);
+  if (e != cudaSuccess) return std::string("no CUDA driver or device: ") + cudaGetErrorString(e);
+  if (count == 0) return "no CUDA device found";
+  return "";
+}
+
+std::unique_ptr<Solver> make_cuda_solver(const Params& p, const Grid& g, const InitialState& s, real dt_max,
+                                         real courant) {
+  const std::string reason = cuda_unavailable_reason();
+  if (!reason.empty()) throw std::runtime_error("CUDA backend unavailable: " + reason);
+  return std::make_unique<SolverOn<Cuda>>(p, g, s, dt_max, courant);
+}
+
+}  // namespace mps
