@@ -26,8 +26,26 @@ fi
 
 [[ -x .venv/bin/python ]] || python3 -m venv .venv
 .venv/bin/python -m pip install -q --upgrade pip
+
+# The CUDA backend needs nvcc at build time (not a GPU). Without one on the
+# machine, take CUDA 13.0's nvcc and CCCL from PyPI into the venv.
+# MPSFLOW_CUDA=ON (CI) makes a failing CUDA build fail the set-up.
+cuda_mode="${MPSFLOW_CUDA:-AUTO}"
+if [[ "$cuda_mode" != "OFF" && -z "${CUDACXX:-}" ]] && ! command -v nvcc >/dev/null; then
+  if .venv/bin/python -m pip install -q "cuda-toolkit[nvcc,cccl]==13.0.3.0"; then
+    cu=$(.venv/bin/python -c "import nvidia, os; print(os.path.join(list(nvidia.__path__)[0], 'cu13'))")
+    ln -sfn lib "$cu/lib64"                                   # CMake 3.25 looks for lib64
+    [[ -e "$cu/lib/libcudart.so" ]] || ln -s libcudart.so.13 "$cu/lib/libcudart.so"
+    export CUDACXX="$cu/bin/nvcc" CUDAToolkit_ROOT="$cu"
+  elif [[ "$cuda_mode" == "ON" ]]; then
+    echo "setup.sh: MPSFLOW_CUDA=ON but nvcc could not be installed" >&2; exit 1
+  else
+    echo "setup.sh: no nvcc; building without the CUDA backend" >&2
+  fi
+fi
 # Builds the C++ core (CMake + nanobind, fetched by pip) and installs the package.
-.venv/bin/python -m pip install -q ".[test]"
+.venv/bin/python -m pip install -q -C cmake.define.MPSFLOW_CUDA="$cuda_mode" ".[test]"
+.venv/bin/python -c "import mpsflow._core as c, sys; print('CUDA backend:', 'absent' if 'built without' in c.cuda_unavailable_reason() else 'built')"
 echo "mpsflow installed in $(pwd)/.venv ($(.venv/bin/mpsflow --version))"
 
 if ((install_only)); then exit 0; fi

@@ -1,8 +1,10 @@
 """Backend selection: `auto` falls back to the CPU, `cuda` without a GPU is a clear error."""
+import os
+
 import pytest
 
 from mpsflow import _core
-from mpsflow.run import RunError, choose_backend
+from mpsflow.runner import RunError, choose_backend
 
 
 def test_auto_picks_a_usable_backend():
@@ -18,3 +20,8 @@ def test_cuda_without_gpu_names_the_reason():
 def test_unknown_backend():
     with pytest.raises(RunError, match="allowed values are cpu, cuda, auto"):
         choose_backend("opencl")
+
+
+@pytest.mark.skipif(os.environ.get("MPSFLOW_CUDA") != "ON", reason="MPSFLOW_CUDA=ON not requested (CI sets it)")
+def test_cuda_backend_was_built():
+    assert "built without" not in _core.cuda_unavailable_reason()

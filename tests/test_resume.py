@@ -11,7 +11,7 @@ import pytest
 
 from mpsflow import checkpoint as ckpt
 from mpsflow.case import load_case
-from mpsflow.run import RunError, RunInterrupted, Simulation
+from mpsflow.runner import RunError, RunInterrupted, Simulation
 from physics import shipped
 
 DAMBREAK = ["columns=10", "output.probe_interval=0.002", "time.output_interval=0.01",
@@ -101,7 +101,8 @@ def test_corrupt_checkpoint_is_detected(tmp_path):
 
 def test_absurd_time_step_stops_with_diagnostic(tmp_path):
     out = tmp_path / "run"
-    sim = start(out, ["time.dt=0.05", "time.end=2.0", "time.output_interval=0.5"], name="hydrostatic2d")
+    sim = start(out, ["time.dt=0.05", "time.end=2.0", "time.output_interval=0.5", "output.probe_interval=0.05"],
+                name="hydrostatic2d")
     with pytest.raises(RunError) as e:
         sim.run()
     msg = str(e.value)

@@ -2,16 +2,11 @@
 
     import mpsflow
     summary = mpsflow.run("case.toml", out="results/tank", overrides=["time.end=0.5"])
+    summary = mpsflow.resume("results/tank")
 """
-from .case import CaseError, load_case
-
 __version__ = "0.1.0"
-__all__ = ["CaseError", "load_case", "run", "__version__"]
 
+from .case import CaseError, load_case  # noqa: E402
+from .runner import resume, run  # noqa: E402
 
-def run(*args, **kwargs):
-    from .run import run as _run
-    return _run(*args, **kwargs)
-
-
-run.__doc__ = "Run a case into a result folder and return the summary (see mpsflow.run.run)."
+__all__ = ["CaseError", "load_case", "run", "resume", "__version__"]

@@ -41,7 +41,7 @@ def _report(s: dict, out) -> int:
 
 
 def cmd_run(a) -> int:
-    from .run import Simulation
+    from .runner import Simulation
     if a.resume:
         return _report(Simulation.resume(Path(a.out), a.threads, progress=not a.quiet).run(), a.out)
     case = load_case(case_path(a.case), a.overrides)
@@ -51,7 +51,7 @@ def cmd_run(a) -> int:
 
 
 def cmd_resume(a) -> int:
-    from .run import Simulation
+    from .runner import Simulation
     return _report(Simulation.resume(Path(a.out), a.threads, progress=not a.quiet).run(), a.out)
 
 
@@ -104,7 +104,7 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from .run import RunError, RunInterrupted
+    from .runner import RunError, RunInterrupted
     a = parser().parse_args(argv)
     try:
         return a.func(a)

@@ -1,0 +1,49 @@
+"""Neighbour search: counts on a lattice, a degenerate grid, particles leaving the domain."""
+import numpy as np
+import pytest
+
+from conftest import case_text
+from mpsflow import _core
+from mpsflow.case import loads_case
+from mpsflow.model import build_model, make_solver
+
+
+def solver_for(body, dim, **kw):
+    model = build_model(loads_case(case_text(body, dim, **kw)).raw)
+    return model, make_solver(model, threads=2)
+
+
+@pytest.mark.parametrize("dim, expected", [(2, 12), (3, 32)])
+def test_lattice_neighbour_counts(dim, expected):
+    """Points of the square/cubic lattice closer than 2.1 l0: 12 in 2D, 32 in 3D."""
+    n = 12 if dim == 2 else 8
+    hi = ", ".join([str(n * 0.01)] * dim)
+    model, s = solver_for(f"[[fluid_block]]\nmin = [{', '.join(['0.0'] * dim)}]\nmax = [{hi}]\n", dim)
+    lo, mean, hi_ = s.neighbor_stats(model.params.re_n)
+    assert hi_ == expected and 0 < lo < expected and lo <= mean <= hi_
+
+
+def test_degenerate_grid_is_refused():
+    with pytest.raises(ValueError, match="degenerate"):
+        _core.Grid((0.0, 0.0, 0.0), 0.0, 10, 10, 1, 2)
+    with pytest.raises(ValueError, match="too many cells"):
+        _core.Grid((0.0, 0.0, 0.0), 1e-3, 100_000, 100_000, 1, 2)
+
+
+def test_particles_leaving_the_domain_are_removed_and_counted():
+    """A free-falling block in a domain whose floor it crosses: leavers are
+    removed, counted, and the others keep falling undisturbed."""
+    body = ("[[fluid_block]]\nmin = [0.0, 0.1]\nmax = [0.1, 0.2]\n"
+            "[domain]\nmin = [-0.2, 0.0]\nmax = [0.3, 0.3]\n")
+    model, s = solver_for(body, 2, end=0.16, dt=1e-3)
+    n = len(model.particles.kind)
+    while s.info()["time"] < 0.16 - 1e-9:
+        info = s.step()
+    removed, active = info["removed"], info["active"]
+    assert removed > 0 and active > 0 and removed + active == n
+    ids = s.ids()
+    assert len(np.unique(ids)) == active
+    pos = s.positions()
+    assert pos[:, 1].min() >= 0.0 and np.all(np.isfinite(pos))
+    # the survivors fell freely (no walls, no pressure below them): y dropped by g t^2 / 2 at most
+    assert np.all(pos[:, 1] >= 0.1 - 0.5 * 9.81 * 0.16 ** 2 - 1e-3)
