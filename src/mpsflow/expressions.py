@@ -18,8 +18,15 @@ import ast
 import math
 import operator
 
+def _power(a, b):
+    # floats only (no huge integers) and a bounded exponent: "=9**9**9" must not hang
+    if abs(b) > 64:
+        raise ExpressionError(f"exponent {b!r} is too large (at most 64)")
+    return float(a) ** float(b)
+
+
 _BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv,
-           ast.Pow: operator.pow, ast.Mod: operator.mod}
+           ast.Pow: _power, ast.Mod: operator.mod}
 _UNARY = {ast.USub: operator.neg, ast.UAdd: operator.pos}
 _FUNCS = {"min": min, "max": max, "floor": math.floor, "ceil": math.ceil, "round": round, "sqrt": math.sqrt,
           "abs": abs}
@@ -55,11 +62,13 @@ def evaluate(text: str, names: dict[str, float]) -> float:
 
     try:
         value = ev(tree)
+        if isinstance(value, complex) or not math.isfinite(value):
+            raise ExpressionError(f"{text!r} has no finite real value")
+        return float(value)
+    except ExpressionError:
+        raise
     except (ZeroDivisionError, OverflowError, ValueError, TypeError) as e:
-        if isinstance(e, ExpressionError):
-            raise
         raise ExpressionError(f"cannot evaluate {text!r}: {e}") from None
-    return float(value)
 
 
 def is_expression(v) -> bool:

@@ -8,6 +8,9 @@ shows: particle count, memory, output size, the geometry's consistency and the
 time stepping. Counts come from the boxes and l0 with the lattice rules of
 geometry.py (per axis, no particle arrays); removal of fluid near walls and of
 overlaps is ignored, so the estimates are upper bounds.
+
+Environment: MPSFLOW_MAX_PARTICLES caps the estimated particle count, MPSFLOW_MAX_CELLS the
+neighbour-grid cells (default: the core's limit, 2e9); memory is compared with MemAvailable.
 """
 from __future__ import annotations
 
@@ -47,13 +50,10 @@ def _solid_n(lo: float, hi: float, l0: float) -> float:
 
 
 def _env_number(name: str, source: str) -> float | None:
-    v = os.environ.get(name)
-    if v in (None, ""):
-        return None
     try:
-        return float(v)
+        return float(os.environ[name]) if os.environ.get(name) else None
     except ValueError:
-        raise CaseError(f"{source}: environment variable {name}={v!r} must be a number") from None
+        raise CaseError(f"{source}: environment variable {name}={os.environ[name]!r} must be a number") from None
 
 
 def available_memory() -> int:
@@ -110,13 +110,13 @@ def estimate(raw: dict) -> dict:
     memory = max(solver, GENERATION_BYTES * (biggest_solid + fluid))
     # output: snapshots (uncompressed VTU) and the probe/gauge CSV rows
     t, out = raw["time"], raw["output"]
-    n_snap = _ceil(t["end"] / t["output_interval"] + 1e-9) + 1 if out["snapshots"] else 0
+    n_snap = 1 - _ceil(-t["end"] / t["output_interval"] - 1e-9) if out["snapshots"] else 0  # floor + 1
     per_particle = 41 + sum(SNAPSHOT_FIELD_BYTES[f] for f in out["fields"])
     snap_bytes = n_snap * (count * per_particle + 4096)
     columns = [len(raw[s]) for s in ("probe", "gauge") if raw[s]]
     rows = t["end"] / (out["probe_interval"] or t["dt"]) + 2
     csv_bytes = sum(rows * 16 * (1 + c) for c in columns)
-    as_int = lambda x: int(x) if math.isfinite(x) else x  # noqa: E731
+    as_int = lambda x: int(x) if math.isfinite(x) else math.inf  # noqa: E731  (nan from inf - inf, too)
     return {"particles": {"fluid": as_int(fluid), "wall": as_int(wall), "dummy": as_int(dummy),
                           "total": as_int(count)},
             "dummy_layers": layers, "grid_cells": as_int(cells), "domain": {"min": lo, "max": hi},
@@ -134,7 +134,10 @@ def _size(b: float) -> str:
 
 def check_case(case, out_dir=None) -> dict:
     """Refuse (CaseError naming file, key, value and what is allowed) a case that cannot run
-    here; return estimate(case.raw) (plus the memory and disk it was compared with)."""
+    here: too many steps, intervals shorter than dt, core integer overflows, fluid outside its
+    container / [domain] or buried in an obstacle, probes and gauges outside, too many particles
+    or grid cells, too little memory, too little disk in `out_dir` (if given).
+    Returns estimate(case.raw) plus the available memory (and free disk) it was compared with."""
     raw, src = case.raw, str(case.source)
     dim, l0, t, out = raw["case"]["dimension"], raw["particles"]["spacing"], raw["time"], raw["output"]
 
@@ -145,12 +148,11 @@ def check_case(case, out_dir=None) -> dict:
     if t["end"] / t["dt"] > MAX_STEPS:
         fail("time.dt", f"dt = {t['dt']!r} needs {t['end'] / t['dt']:.3g} steps to end = {t['end']!r}; "
              f"allowed at most {MAX_STEPS:.0e} steps (dt >= {t['end'] / MAX_STEPS:g})")
-    if out["snapshots"] and t["output_interval"] < t["dt"] * (1 - 1e-9):
-        fail("time.output_interval", f"{t['output_interval']!r} is shorter than time.dt = {t['dt']!r}; "
-             "allowed: >= dt (or output.snapshots = false)")
-    if out["probe_interval"] is not None and out["probe_interval"] < t["dt"] * (1 - 1e-9):
-        fail("output.probe_interval", f"{out['probe_interval']!r} is shorter than time.dt = {t['dt']!r}; "
-             "allowed: >= dt (or unset: every step)")
+    for key, v, unused in (("time.output_interval", t["output_interval"], "output.snapshots = false"),
+                           ("output.probe_interval", out["probe_interval"], "unset: every step")):
+        if v is not None and v < t["dt"] * (1 - 1e-9) and (out["snapshots"] or key != "time.output_interval"):
+            default = " (the default, end / 20)" if key == "time.output_interval" and v == t["end"] / 20 else ""
+            fail(key, f"{v!r}{default} is shorter than time.dt = {t['dt']!r}; allowed: >= dt (or {unused})")
     sv = raw["solver"]
     if sv["max_iterations"] > INT_MAX:
         fail("solver.max_iterations", f"{sv['max_iterations']} is too large; allowed: <= {INT_MAX}")
@@ -173,9 +175,9 @@ def check_case(case, out_dir=None) -> dict:
                 fail(f"fluid_block[{i}].{key}", f"block {_fmt(b['min'])}..{_fmt(b['max'])} reaches outside "
                      f"[domain] (particles there are removed at once); allowed: inside domain.min = "
                      f"{_fmt(d['min'])}, domain.max = {_fmt(d['max'])}")
-        inside = lambda c, margin: all(  # noqa: E731
-            b["min"][a] >= c["min"][a] + margin - tol and b["max"][a] <= c["max"][a] + tol for a in range(dim))
-        if raw["container"] and not any(inside(c, 0.5 * l0) for c in raw["container"]):
+        if raw["container"] and not any(all(b["min"][a] >= c["min"][a] + 0.5 * l0 - tol
+                                            and b["max"][a] <= c["max"][a] + tol for a in range(dim))
+                                        for c in raw["container"]):
             c = raw["container"][0]
             key = "min" if any(b["min"][a] < c["min"][a] + 0.5 * l0 - tol for a in range(dim)) else "max"
             fail(f"fluid_block[{i}].{key}", f"block {_fmt(b['min'])}..{_fmt(b['max'])} is not inside any "
@@ -232,12 +234,15 @@ def check_case(case, out_dir=None) -> dict:
         folder = Path(out_dir).absolute()
         while not folder.exists() and folder != folder.parent:
             folder = folder.parent
-        free = est["free_disk_bytes"] = shutil.disk_usage(folder).free
+        try:
+            free = est["free_disk_bytes"] = shutil.disk_usage(folder).free
+        except OSError:
+            free = math.inf  # cannot tell: do not refuse
         if est["output_bytes"] > free:
             snap = est["snapshot_bytes"] >= est["csv_bytes"]
             k = "time.output_interval" if snap else "output.probe_interval"
             v = t["output_interval"] if snap else out["probe_interval"]
-            fail(k, f"{_fmt(v)} gives about {_size(est['output_bytes'])} of output "
+            fail(k, f"{'unset (a row every step)' if v is None else _fmt(v)} gives about {_size(est['output_bytes'])} of output "
                  f"({est['snapshots']} snapshots of {n['total']:.4g} particles, probe and gauge rows); "
                  f"free in {folder}: {_size(free)} (a longer interval, fewer output.fields, or "
                  "output.snapshots = false)")
