@@ -1,7 +1,7 @@
 """Shared helpers for the physics tests."""
 from __future__ import annotations
 
-import sys
+import os
 from pathlib import Path
 
 import pytest
@@ -19,5 +19,7 @@ def case_text(body: str, dim: int, name: str = "t", spacing: float = 0.01, end: 
 @pytest.fixture
 def validation_dir() -> Path:
     if not VALIDATION.is_dir():
+        if os.environ.get("CI"):  # CI must never skip the physics against experiments
+            pytest.fail(f"validation data not found at {VALIDATION}")
         pytest.skip(f"validation data not found at {VALIDATION}")
     return VALIDATION
