@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from pathlib import Path
-import tempfile
 import zipfile
 
 import numpy as np
+
+from .io.files import atomic_write
 
 ARRAYS = ("pos", "vel", "pressure", "kind", "id")
 PATTERN = "checkpoint_*.npz"
@@ -39,17 +39,8 @@ def save(folder: Path, step: int, arrays: dict, meta: dict, keep: int) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     meta_text = json.dumps(meta, sort_keys=True)
     path = folder / f"checkpoint_{step:010d}.npz"
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".checkpoint.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, **{k: arrays[k] for k in ARRAYS}, meta=np.array(meta_text),
-                     checksum=np.array(_digest(arrays, meta_text)))
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write(path, lambda f: np.savez(f, **{k: arrays[k] for k in ARRAYS}, meta=np.array(meta_text),
+                                          checksum=np.array(_digest(arrays, meta_text))))
     for old in sorted(folder.glob(PATTERN))[:-keep]:
         old.unlink()
     return path

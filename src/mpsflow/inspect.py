@@ -7,17 +7,7 @@ import numpy as np
 
 from .geometry import DUMMY, FLUID, WALL
 from .model import Model, build_model, make_solver
-
-# Bytes per particle held on the device: state, scratch, solver vectors (see
-# cpp/mps/simulation.hpp), plus 12 bytes (column + value) per PPE matrix entry
-# with 20 % slack.
-BYTES_PER_PARTICLE = 232
-BYTES_PER_MATRIX_ENTRY = 12 * 1.2
-
-
-def memory_estimate(n: int, matrix_entries: float, cells: int) -> int:
-    return int(n * BYTES_PER_PARTICLE + matrix_entries * BYTES_PER_MATRIX_ENTRY + 4 * cells)
-
+from .sanity import estimate
 
 def inspect_case(raw: dict, threads: int = 0) -> tuple[dict, Model]:
     model = build_model(raw)
@@ -29,7 +19,6 @@ def inspect_case(raw: dict, threads: int = 0) -> tuple[dict, Model]:
     for label, re in (("number_density", p.re_n), ("laplacian", p.re_lap)):
         lo, mean, hi = solver.neighbor_stats(re)
         stats[label] = {"radius": re, "min": lo, "mean": mean, "max": hi}
-    unknowns = counts["fluid"] + counts["wall"]
     report = {
         "case": raw["case"]["name"],
         "dimension": model.dim,
@@ -40,7 +29,7 @@ def inspect_case(raw: dict, threads: int = 0) -> tuple[dict, Model]:
         "neighbors": stats,
         "domain": {"min": model.domain.lo[:model.dim].tolist(), "max": model.domain.hi[:model.dim].tolist()},
         "grid": {"cell": model.grid.h, "cells": int(model.grid.num_cells)},
-        "memory_bytes": memory_estimate(n, unknowns * stats["laplacian"]["mean"], int(model.grid.num_cells)),
+        "memory_bytes": estimate(raw)["memory_bytes"],
         "steps": int(np.ceil(raw["time"]["end"] / raw["time"]["dt"] - 1e-9)),
     }
     return report, model
