@@ -125,14 +125,19 @@ struct NumberDensity {
   }
 };
 
-// Stage 3: the improved two-stage free-surface rule of the reference paper.
+// Stage 3: the improved two-stage free-surface rule of the reference paper, run
+// twice: first for wall particles, then for fluid. In the fluid pass, dry wall
+// particles (those found on the surface in the first pass, with P = 0) count as
+// air in the asymmetry vector: otherwise a fluid particle at the waterline
+// beside a wall that rises above the water looks enclosed and is missed.
 struct FreeSurface {
   ParticleView v;
   Params p;
+  std::uint8_t kind;  // the pass: WALL or FLUID
   std::uint8_t* surface;
   MPS_HD void operator()(int i) const {
-    if (!in_solve(v.kind[i])) {
-      surface[i] = 0;
+    if (v.kind[i] != kind) {
+      if (!in_solve(v.kind[i])) surface[i] = 0;
       return;
     }
     const real n = v.pnd[i];
@@ -142,8 +147,9 @@ struct FreeSurface {
       surface[i] = 0;
     } else {
       Vec3 f{0, 0, 0};
-      for_each_neighbor(v.nb, i, p.re_n, [&](int, Vec3 d, real r) {
-        if (r > 0) f += (-weight(r, p.re_n) / r) * d;
+      for_each_neighbor(v.nb, i, p.re_n, [&](int j, Vec3 d, real r) {
+        const bool dry_wall = kind == FLUID && v.kind[j] == WALL && v.surface[j];
+        if (r > 0 && !dry_wall) f += (-weight(r, p.re_n) / r) * d;
       });
       surface[i] = p.dim / p.n0_n * norm(f) > p.alpha * p.f0 ? 1 : 0;
     }

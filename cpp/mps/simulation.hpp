@@ -161,7 +161,10 @@ class Simulation {
     Exec::for_each(n_, NumberDensity{neighbors(), kind_.data(), p_.re_n, pnd_.data()});
   }
 
-  void free_surface() { Exec::for_each(n_, FreeSurface{view(), p_, surface_.data()}); }
+  void free_surface() {
+    Exec::for_each(n_, FreeSurface{view(), p_, WALL, surface_.data()});
+    Exec::for_each(n_, FreeSurface{view(), p_, FLUID, surface_.data()});
+  }
 
   void assemble_ppe(real dt) {
     const ParticleView v = view();
