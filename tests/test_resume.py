@@ -44,11 +44,12 @@ def test_resume_equals_continuous(tmp_path):
     for name in ckpt.ARRAYS:
         np.testing.assert_array_equal(a[name], b[name])  # bit for bit
     assert ma["time"] == mb["time"]
-    rows_a = list(csv.reader(open(tmp_path / "whole" / "gauges.csv")))
-    rows_b = list(csv.reader(open(tmp_path / "parts" / "gauges.csv")))
-    assert rows_a == rows_b  # no gap, no duplicated row
-    times = [float(r[0]) for r in rows_b[1:]]
-    assert np.all(np.diff(times) > 0)
+    for name in ("probes.csv", "gauges.csv"):
+        rows_a = list(csv.reader(open(tmp_path / "whole" / name)))
+        rows_b = list(csv.reader(open(tmp_path / "parts" / name)))
+        assert rows_a == rows_b  # no gap, no duplicated row
+        times = [float(r[0]) for r in rows_b[1:]]
+        assert len(times) > 10 and np.all(np.diff(times) > 0)
 
 
 def test_sigint_leaves_a_resumable_checkpoint(tmp_path):
