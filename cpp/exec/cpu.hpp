@@ -21,7 +21,6 @@ struct Cpu {
   static void set_threads(int n) {
     if (n > 0) omp_set_num_threads(n);
   }
-  static int threads() { return omp_get_max_threads(); }
 
   template <class F>
   static void for_each(int n, const F& f) {
@@ -102,11 +101,6 @@ struct Cpu {
     }
   }
 
-  template <class T>
-  static void fill(vector<T>& v, int n, T value) {
-    T* p = v.data();
-    for_each(n, [=](int i) { p[i] = value; });
-  }
   // host[0..n) = v[offset..offset+n)
   template <class T>
   static void download(const vector<T>& v, T* host, int n, std::size_t offset) {

@@ -70,12 +70,6 @@ __global__ void for_each_kernel(int n, F f) {
   const int i = blockIdx.x * blockDim.x + threadIdx.x;
   if (i < n) f(i);
 }
-template <class T>
-struct Fill {
-  T* p;
-  T v;
-  __device__ void operator()(int i) const { p[i] = v; }
-};
 struct Iota {
   int* p;
   __device__ void operator()(int i) const { p[i] = i; }
@@ -99,7 +93,6 @@ struct Cuda {
   using vector = DeviceVector<T>;
 
   static void set_threads(int) {}
-  static int threads() { return 1; }
 
   template <class F>
   static void for_each(int n, const F& f) {
@@ -147,10 +140,6 @@ struct Cuda {
     cub::DeviceRadixSort::SortPairs(scratch().data(), bytes, keys, keys_out, iota.data(), perm, n, 0, bits);
   }
 
-  template <class T>
-  static void fill(vector<T>& v, int n, T value) {
-    for_each(n, cuda_detail::Fill<T>{v.data(), value});
-  }
   template <class T>
   static void download(const vector<T>& v, T* host, int n, std::size_t offset) {
     cuda_check(cudaMemcpy(host, v.data() + offset, sizeof(T) * std::size_t(n), cudaMemcpyDeviceToHost), "download");
