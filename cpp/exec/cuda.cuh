@@ -106,13 +106,15 @@ struct Cuda {
   static T reduce(int n, T init, const F& f, const Op& op) {
     if (n <= 0) return init;
     auto it = thrust::make_transform_iterator(thrust::counting_iterator<int>(0), cuda_detail::Apply<F, T>{f});
-    DeviceVector<T> out(1);
+    DeviceVector<unsigned char>& result = buffer(1);  // reused: no allocation per reduction
+    if (result.size() < sizeof(T)) result.resize(sizeof(T));
+    T* out = reinterpret_cast<T*>(result.data());
     std::size_t bytes = 0;
-    cub::DeviceReduce::Reduce(nullptr, bytes, it, out.data(), n, op, init);
-    scratch().resize(bytes);
-    cub::DeviceReduce::Reduce(scratch().data(), bytes, it, out.data(), n, op, init);
+    cub::DeviceReduce::Reduce(nullptr, bytes, it, out, n, op, init);
+    if (scratch().size() < bytes) scratch().resize(bytes);
+    cub::DeviceReduce::Reduce(scratch().data(), bytes, it, out, n, op, init);
     T r;
-    cuda_check(cudaMemcpy(&r, out.data(), sizeof(T), cudaMemcpyDeviceToHost), "reduce result");
+    cuda_check(cudaMemcpy(&r, out, sizeof(T), cudaMemcpyDeviceToHost), "reduce result");
     return r;
   }
 
@@ -120,7 +122,7 @@ struct Cuda {
     std::size_t bytes = 0;
     if (n > 0) {
       cub::DeviceScan::ExclusiveSum(nullptr, bytes, in, out, n);
-      scratch().resize(bytes);
+      if (scratch().size() < bytes) scratch().resize(bytes);
       cub::DeviceScan::ExclusiveSum(scratch().data(), bytes, in, out, n);
     }
     for_each(1, cuda_detail::ScanTail{in, out, n});
@@ -130,14 +132,16 @@ struct Cuda {
   static void sort_by_key(const std::uint32_t* keys, std::uint32_t* keys_out, int* perm, int n,
                           std::uint32_t num_keys) {
     if (n <= 0) return;
-    DeviceVector<int> iota(n);
-    for_each(n, cuda_detail::Iota{iota.data()});
+    DeviceVector<unsigned char>& iota_bytes = buffer(0);
+    if (iota_bytes.size() < sizeof(int) * std::size_t(n)) iota_bytes.resize(sizeof(int) * std::size_t(n));
+    int* iota = reinterpret_cast<int*>(iota_bytes.data());
+    for_each(n, cuda_detail::Iota{iota});
     int bits = 1;
     while (bits < 32 && (std::uint64_t(1) << bits) <= num_keys) ++bits;
     std::size_t bytes = 0;
-    cub::DeviceRadixSort::SortPairs(nullptr, bytes, keys, keys_out, iota.data(), perm, n, 0, bits);
-    scratch().resize(bytes);
-    cub::DeviceRadixSort::SortPairs(scratch().data(), bytes, keys, keys_out, iota.data(), perm, n, 0, bits);
+    cub::DeviceRadixSort::SortPairs(nullptr, bytes, keys, keys_out, iota, perm, n, 0, bits);
+    if (scratch().size() < bytes) scratch().resize(bytes);
+    cub::DeviceRadixSort::SortPairs(scratch().data(), bytes, keys, keys_out, iota, perm, n, 0, bits);
   }
 
   template <class T>
@@ -155,6 +159,11 @@ struct Cuda {
   static DeviceVector<unsigned char>& scratch() {
     static DeviceVector<unsigned char> s;  // CUB temporary storage, grown on demand
     return s;
+  }
+  // Small reusable device buffers: 0 = the sort's index sequence, 1 = a reduction's result.
+  static DeviceVector<unsigned char>& buffer(int which) {
+    static DeviceVector<unsigned char> b[2];
+    return b[which];
   }
 };
 
