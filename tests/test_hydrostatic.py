@@ -59,7 +59,7 @@ def test_hydrostatic_2d():
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="known: in 3D the top layer, supported by only half of the pressure "
                    "gradient it needs (P = 0 on the surface), sinks 0.4 l0 into the layer below; the pressure "
-                   "3.5 l0 below the surface is then 6.9 % low (docs/validation.md); the assertion stays so "
+                   "3.5 l0 below the surface is then 7-9 % low (docs/validation.md); the assertion stays so "
                    "that a fix shows up")
 def test_hydrostatic_3d():
     check(settle_and_average("hydrostatic3d", ["parameters.width=0.08", "parameters.depth=0.15"],

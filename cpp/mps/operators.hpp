@@ -126,7 +126,8 @@ struct NumberDensity {
 };
 
 // Stage 3: the improved two-stage free-surface rule of the reference paper, run
-// twice: first for wall particles, then for fluid. In the fluid pass, dry wall
+// twice: first for wall particles (a wall particle without a fluid neighbour is
+// dry and gets P = 0 directly), then for fluid. In the fluid pass, dry wall
 // particles (those found on the surface in the first pass, with P = 0) count as
 // air in the asymmetry vector: otherwise a fluid particle at the waterline
 // beside a wall that rises above the water looks enclosed and is missed.
@@ -139,6 +140,14 @@ struct FreeSurface {
     if (v.kind[i] != kind) {
       if (!in_solve(v.kind[i])) surface[i] = 0;
       return;
+    }
+    if (kind == WALL) {  // a wall with no fluid near it is dry: atmospheric pressure
+      bool wet = false;
+      for_each_neighbor(v.nb, i, p.re_n, [&](int j, Vec3, real) { wet = wet || v.kind[j] == FLUID; });
+      if (!wet) {
+        surface[i] = 1;
+        return;
+      }
     }
     const real n = v.pnd[i];
     if (n <= p.beta_low * p.n0_n) {

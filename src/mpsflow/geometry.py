@@ -5,6 +5,8 @@ Conventions (docs/case-format.md):
   so a block [l0, l0 + a) holds ceil(a/l0) particles per axis.
 - A container's wall particles sit on its inner faces; dummy layers lie behind them.
   Water touching a wall therefore starts one spacing l0 inside it.
+- Solid faces are moved to the nearest point of the global lattice k*l0 (by at
+  most l0/2), so that all solids share one lattice.
 - An obstacle is a solid box: wall particles on its surface, dummy layers inside.
 - Containers join: the solids of one container inside another's interior (or in
   the wall thickness beyond another's open face) are removed, so an L-shaped
@@ -60,16 +62,21 @@ def fluid_block(lo, hi, l0: float) -> np.ndarray:
     return _lattice([_half_open_axis(a, b, l0) for a, b in zip(lo, hi)])
 
 
+def snap(x, l0: float) -> np.ndarray:
+    """Solid faces lie on the global lattice k*l0: a face is moved to the nearest
+    lattice point (by at most l0/2), so that the solids of all boxes share one
+    lattice and no two solid particles are closer than l0."""
+    return np.rint(np.asarray(x, float) / l0) * l0
+
+
 def _solid_axis(lo: float, hi: float, l0: float, layers: int, outward: bool) -> np.ndarray:
-    """Coordinates of one axis of a solid: both faces lo and hi, between them the
-    points of the global lattice k*l0 at least l0/2 from either face (one lattice
-    for all solids, so that the faces of joined boxes coincide), and `layers`
-    extra layers beyond the faces when they grow outward (containers)."""
-    k = np.arange(math.ceil((lo + 0.5 * l0) / l0 - _EPS), math.floor((hi - 0.5 * l0) / l0 + _EPS) + 1)
-    axis = np.concatenate([[lo], l0 * k, [hi]])
+    """Coordinates of one axis of a solid (faces already on the lattice): the
+    lattice from lo to hi, and `layers` extra layers beyond both faces when they
+    grow outward (containers)."""
+    k0, k1 = int(round(lo / l0)), int(round(hi / l0))
     if outward:
-        axis = np.concatenate([lo - l0 * np.arange(layers, 0, -1), axis, hi + l0 * np.arange(1, layers + 1)])
-    return axis
+        k0, k1 = k0 - layers, k1 + layers
+    return l0 * np.arange(k0, k1 + 1)
 
 
 def _steps_outside(c: np.ndarray, lo: float, hi: float, l0: float) -> np.ndarray:
@@ -84,6 +91,7 @@ def _steps_outside(c: np.ndarray, lo: float, hi: float, l0: float) -> np.ndarray
 
 def container(lo, hi, open_faces, l0: float, layers: int) -> tuple[np.ndarray, np.ndarray]:
     dim = len(lo)
+    lo, hi = snap(lo, l0), snap(hi, l0)
     pts = _lattice([_solid_axis(a, b, l0, layers, outward=True) for a, b in zip(lo, hi)])
     steps = np.stack([_steps_outside(pts[:, a], lo[a], hi[a], l0) for a in range(dim)], axis=1)
     layer = steps.max(axis=1)
@@ -101,6 +109,7 @@ def container(lo, hi, open_faces, l0: float, layers: int) -> tuple[np.ndarray, n
 
 def obstacle(lo, hi, l0: float, layers: int) -> tuple[np.ndarray, np.ndarray]:
     dim = len(lo)
+    lo, hi = snap(lo, l0), snap(hi, l0)
     pts = _lattice([_solid_axis(a, b, l0, layers, outward=False) for a, b in zip(lo, hi)])
     depth = np.stack([np.minimum(pts[:, a] - lo[a], hi[a] - pts[:, a]) for a in range(dim)], axis=1)
     layer = np.rint(depth.min(axis=1) / l0).astype(np.int64)
@@ -124,7 +133,7 @@ def _carve_region(c: dict, l0: float, layers: int) -> tuple[np.ndarray, np.ndarr
     """The open interior of a container, extended through its open faces by the
     wall thickness: solids of other containers there are removed, which joins
     containers into one vessel (a channel through an opening of a reservoir)."""
-    lo, hi = np.array(c["min"], float), np.array(c["max"], float)
+    lo, hi = snap(c["min"], l0), snap(c["max"], l0)
     tol, reach = _EPS * l0, (layers + 1) * l0
     lo_out, hi_out = lo + tol, hi - tol
     for face in c.get("open", []):
