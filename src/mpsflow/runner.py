@@ -206,6 +206,7 @@ class Simulation:
         after that many steps of this session (for tests of resume)."""
         self._t0 = wallclock.perf_counter()
         info = self.solver.info()
+        self._first_step = info["step"]
         resuming = hasattr(self, "resumed_from")
         self._open_csv(info["time"] if resuming else None)
         if not resuming:
@@ -282,9 +283,9 @@ class Simulation:
                            f"{info['ppe_residual']:.3g} after {info['ppe_iterations']} iterations "
                            f"(solver.max_iterations); largest pressures at {_particles_report(self.solver, worst)}. "
                            f"The last good checkpoint is in {self.ckpt_dir}")
-        speed = np.linalg.norm(self.solver.velocities(), axis=1) if self.max_speed else None
+        # scalars from the core only: no particle array leaves the device unless a limit is crossed
         courant = info["max_speed"] * info["dt"] / self.model.spacing
-        if courant > self.max_courant or (speed is not None and speed.max() > self.max_speed):
+        if courant > self.max_courant or (self.max_speed and info["max_speed"] > self.max_speed):
             fast = self.solver.kinds() == FLUID
             v = np.linalg.norm(self.solver.velocities(), axis=1) * fast
             worst = self.solver.ids()[np.argsort(-v)[:5]]
@@ -319,7 +320,7 @@ class Simulation:
             return  # a terminal update a second is enough
         self._last_bar = now
         bar.n = min(info["time"], self.end)
-        steps = max(info["step"] - getattr(self, "_first_step", 0), 1)
+        steps = max(info["step"] - self._first_step, 1)  # steps of this session (a resume starts later)
         bar.set_postfix_str(f"{steps / (now - self._t0):.1f} steps/s, PPE {info['ppe_iterations']} it, "
                             f"C={info['courant']:.2f}", refresh=False)
         bar.refresh()
