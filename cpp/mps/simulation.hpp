@@ -12,6 +12,7 @@
 #include "mps/operators.hpp"
 #include "mps/sampling.hpp"
 #include "neighbors/binning.hpp"
+#include "neighbors/neighbor_list.hpp"
 #include "solver/pcg.hpp"
 
 namespace mps {
@@ -82,8 +83,8 @@ class Simulation {
   // courant <= 0: fixed dt = dt_max; else dt = min(dt_max, courant l0 / max speed).
   Simulation(const Params& params, const Grid& grid, const InitialState& s, real dt_max, real courant)
       : p_(params), grid_(grid), dt_max_(dt_max), courant_(courant) {
-    if (grid_.h < std::fmax(p_.re_n, p_.re_lap))
-      throw std::invalid_argument("grid cell size is smaller than the largest influence radius");
+    if (grid_.h < (std::fmax(p_.re_n, p_.re_lap) + p_.skin) * (1 - 1e-12))
+      throw std::invalid_argument("grid cell size is smaller than the largest influence radius plus the skin");
     n_ = int(s.pos.size());
     upload(pos_, s.pos);
     upload(vel_, s.vel);
@@ -96,6 +97,7 @@ class Simulation {
     tmp_u8_.resize(n_);
     key_.resize(n_); key_sorted_.resize(n_);
     perm_.resize(n_); tmp_int_.resize(n_); row_count_.resize(n_); row_ptr_.resize(n_ + 1);
+    list_begin_.resize(n_ + 1); list_near_end_.resize(n_);
     cell_offset_.resize(std::size_t(grid_.num_cells()) + 2);
     bin();
     number_density();  // so that the initial state has n and the surface flag
@@ -136,6 +138,19 @@ class Simulation {
     info_.removed += n_ - active;
     n_ = active;
     info_.active = n_;
+    build_neighbor_list();
+  }
+
+  void build_neighbor_list() {
+    const real near = p_.re_n + p_.skin, far = std::fmax(p_.re_n, p_.re_lap) + p_.skin;
+    Exec::for_each(n_, NeighborListCount{cells(), kind_.data(), near, far, row_count_.data(), list_near_end_.data()});
+    Exec::exclusive_scan(row_count_.data(), list_begin_.data(), n_);
+    int total = 0;
+    Exec::download(list_begin_, &total, 1, n_);
+    if (int(list_index_.size()) < total) list_index_.resize(std::size_t(total * 1.2) + 16);
+    Exec::for_each(n_, NeighborListFill{cells(), kind_.data(), near, far, list_begin_.data(),
+                                        list_near_end_.data(), list_index_.data()});
+    list_ = NeighborList{list_begin_.data(), list_near_end_.data(), list_index_.data(), near, far};
   }
 
   void predict(real dt) {
@@ -305,8 +320,13 @@ class Simulation {
     return out;
   }
 
+  NeighborView cells() const {
+    return NeighborView{grid_, pos_.data(), key_.data(), cell_offset_.data(), cell_offset_.data() + 1, {}};
+  }
   NeighborView neighbors() const {
-    return NeighborView{grid_, pos_.data(), key_.data(), cell_offset_.data(), cell_offset_.data() + 1};
+    NeighborView v = cells();
+    v.list = list_;
+    return v;
   }
   ParticleView view() const {
     return ParticleView{neighbors(), vel_.data(), pressure_.data(), pnd_.data(), kind_.data(), surface_.data()};
@@ -320,6 +340,8 @@ class Simulation {
   vec<real> pressure_, pnd_, rhs_, diag_, val_, tmp_real_;
   vec<std::uint8_t> kind_, surface_, tmp_u8_;
   vec<int> id_, perm_, tmp_int_, row_count_, row_ptr_, col_, cell_offset_;
+  vec<int> list_begin_, list_near_end_, list_index_;
+  NeighborList list_;
   vec<std::uint32_t> key_, key_sorted_;
   Pcg<Exec> pcg_;
   StepInfo info_;

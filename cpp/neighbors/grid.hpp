@@ -28,6 +28,17 @@ struct Grid {
   }
 };
 
+// Candidate neighbours of each fluid and wall particle, found once per binning
+// (neighbor_list.hpp): list[begin[i], near_end[i]) holds those within
+// near_radius, list[near_end[i], begin[i + 1]) the rest within far_radius. Both
+// radii include the skin, so the lists stay complete until a re-binning.
+struct NeighborList {
+  const int* begin = nullptr;  // nullptr: no list, scan the cells
+  const int* near_end = nullptr;
+  const int* index = nullptr;
+  real near_radius = 0, far_radius = 0;
+};
+
 // The read-only view of a binned particle set that neighbour loops need.
 struct NeighborView {
   Grid grid;
@@ -35,11 +46,35 @@ struct NeighborView {
   const std::uint32_t* key;  // binned cell of each particle
   const int* cell_start;
   const int* cell_end;
+  NeighborList list;
 };
 
-// Calls f(j, d, r) for every particle j != i with r = |d| < re, d = x_j - x_i.
+template <class F>
+MPS_HD_INLINE void for_each_cell_neighbor(const NeighborView& nv, int i, real re, F&& f);
+
+// Calls f(j, d, r) for every particle j != i with r = |d| < re, d = x_j - x_i,
+// from the neighbour list when there is one (the same set, fewer candidates).
 template <class F>
 MPS_HD_INLINE void for_each_neighbor(const NeighborView& nv, int i, real re, F&& f) {
+  const NeighborList& l = nv.list;
+  if (!l.index || re > l.far_radius) {
+    for_each_cell_neighbor(nv, i, re, f);
+    return;
+  }
+  const Vec3 xi = nv.pos[i];
+  const real re2 = re * re;
+  const int kb = l.begin[i], ke = re <= l.near_radius ? l.near_end[i] : l.begin[i + 1];
+  for (int k = kb; k < ke; ++k) {
+    const int j = l.index[k];
+    const Vec3 d = nv.pos[j] - xi;
+    const real r2 = norm2(d);
+    if (r2 < re2) f(j, d, sqrt(r2));
+  }
+}
+
+// The same by scanning the 3x3(x3) cells around i's binned cell.
+template <class F>
+MPS_HD_INLINE void for_each_cell_neighbor(const NeighborView& nv, int i, real re, F&& f) {
   const Grid& g = nv.grid;
   const std::uint32_t c = nv.key[i];
   const int ix = int(c % std::uint32_t(g.nx));
