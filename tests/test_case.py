@@ -87,7 +87,7 @@ def test_valid_case_fills_defaults(tmp_path):
     assert case.particles.spacing == case.spacing == 0.01
     assert case.time.courant is None and case.time.output_interval == pytest.approx(1.0 / 20)
     m = case.mps
-    assert (m.re_number_density, m.re_laplacian, m.gamma) == (2.1, 3.1, 0.01)
+    assert (m.re_number_density, m.re_laplacian, m.gamma) == (2.1, 2.1, 0.01)
     assert (m.surface_beta_low, m.surface_beta_high, m.surface_alpha) == (0.80, 0.97, 0.9)
     assert m.gradient == "symmetric" and m.clip_negative_pressure is True
     assert m.compressibility == 0.45e-9 and m.dummy_layers is None

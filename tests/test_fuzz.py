@@ -335,9 +335,9 @@ def test_spacing_too_small_for_max_particles(monkeypatch):
 
 
 def test_memory_refused_against_available(monkeypatch):
-    monkeypatch.setattr("mpsflow.sanity.available_memory", lambda: 10**5)
+    monkeypatch.setattr("mpsflow.sanity.available_memory", lambda: 5 * 10**4)
     msg = _refused(_case(), "particles.spacing")
-    assert "estimated 192 particles (fluid 63, wall 39, dummy 90)" in msg and "available: 97.7 KiB" in msg
+    assert "estimated 192 particles (fluid 63, wall 39, dummy 90)" in msg and "available: 48.8 KiB" in msg
 
 
 def test_output_interval_shorter_than_dt():

@@ -103,6 +103,12 @@ NB_MODULE(_core, m) {
       .def_rw("restitution", &Params::restitution)
       .def_rw("solver_tolerance", &Params::solver_tolerance)
       .def_rw("solver_max_iterations", &Params::solver_max_iterations)
+      .def_prop_rw("preconditioner", [](const Params& p) { return p.preconditioner.kind; },
+                   [](Params& p, int k) { p.preconditioner.kind = k; })
+      .def_prop_rw("preconditioner_block", [](const Params& p) { return p.preconditioner.block; },
+                   [](Params& p, int b) { p.preconditioner.block = b; })
+      .def_prop_rw("preconditioner_degree", [](const Params& p) { return p.preconditioner.degree; },
+                   [](Params& p, int d) { p.preconditioner.degree = d; })
       .def_rw("skin", &Params::skin);
 
   nb::class_<Grid>(m, "Grid")

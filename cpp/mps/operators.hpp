@@ -206,7 +206,7 @@ struct PpeRowFill {
   real dt;
   const int* row_ptr;
   int* col;
-  real* val;
+  matrix_real* val;
   real* diag;
   MPS_HD void operator()(int i) const {
     if (!is_unknown(v.kind[i], v.surface[i])) {
@@ -222,7 +222,7 @@ struct PpeRowFill {
       d += a;
       if (!v.surface[j]) {
         col[k] = j;
-        val[k] = -a;
+        val[k] = matrix_real(-a);
         ++k;
       }
     });

@@ -1,6 +1,7 @@
 // The validated case, as the step needs it: one small struct, absolute units.
 #pragma once
 #include "particles/vec.hpp"
+#include "solver/preconditioner.hpp"
 
 namespace mps {
 
@@ -23,6 +24,7 @@ struct Params {
   real restitution = 0.2;
   real solver_tolerance = 1e-8;
   int solver_max_iterations = 2000;
+  PreconditionerChoice preconditioner;
   real skin = 0.0;  // extra cell size beyond re; re-bin when 2 * max displacement > skin
   // Computed once from the ideal lattice (see lattice.hpp).
   real n0_n = 0, n0_lap = 0, lambda0 = 0, f0 = 0;

@@ -198,7 +198,7 @@ class Simulation {
   void solve_ppe() {
     const CsrMatrix A{row_ptr_.data(), col_.data(), val_.data(), diag_.data()};
     const SolveInfo s = pcg_.solve(A, rhs_.data(), pressure_.data(), n_, p_.solver_tolerance,
-                                   p_.solver_max_iterations);
+                                   p_.solver_max_iterations, p_.preconditioner);
     info_.ppe_iterations = s.iterations;
     info_.ppe_residual = s.residual;
     info_.ppe_converged = s.converged;
@@ -337,7 +337,8 @@ class Simulation {
   real dt_max_, courant_;
   int n_ = 0;
   vec<Vec3> pos_, vel_, vel_star_, tmp_vec_;
-  vec<real> pressure_, pnd_, rhs_, diag_, val_, tmp_real_;
+  vec<real> pressure_, pnd_, rhs_, diag_, tmp_real_;
+  vec<matrix_real> val_;
   vec<std::uint8_t> kind_, surface_, tmp_u8_;
   vec<int> id_, perm_, tmp_int_, row_count_, row_ptr_, col_, cell_offset_;
   vec<int> list_begin_, list_near_end_, list_index_;

@@ -1,16 +1,24 @@
-// Jacobi-preconditioned conjugate gradients on the PPE matrix in CSR form
-// (off-diagonal entries in col/val, the diagonal apart). The matrix is
-// symmetric positive definite, so CG applies; the start vector is the previous
-// pressure (warm start).
+// Preconditioned conjugate gradients on the PPE matrix in CSR form (off-diagonal
+// entries in col/val, the diagonal apart). The matrix is symmetric positive
+// definite, so CG applies; the start vector is the previous pressure (warm
+// start). Preconditioners (docs/performance.md compares them):
+//   JACOBI      z = r / diag
+//   BLOCK_SGS   symmetric Gauss-Seidel within blocks of consecutive rows (the
+//               particles are sorted by cell, so a block is a compact region),
+//               couplings between blocks ignored: blocks run in parallel
+//   POLYNOMIAL  `degree` Jacobi sweeps from z = r / diag, i.e. the truncated
+//               Neumann series sum_m (I - D^-1 A)^m D^-1 r (SPD for any degree,
+//               the Jacobi-scaled matrix having its spectrum in (0, 2))
 #pragma once
 #include "exec/hd.hpp"
+#include "solver/preconditioner.hpp"
 
 namespace mps {
 
 struct CsrMatrix {
   const int* row_ptr;
   const int* col;
-  const real* val;
+  const matrix_real* val;
   const real* diag;
 };
 
@@ -41,34 +49,75 @@ struct SpMV {
     y[i] = s;
   }
 };
-// r = b - A x; z = r / diag; p = z
-struct Start {
+// r = b - A x
+struct Residual {
   CsrMatrix A;
   const real* b;
   const real* x;
-  real *r, *z, *p;
+  real* r;
   MPS_HD void operator()(int i) const {
     real s = A.diag[i] * x[i];
     for (int k = A.row_ptr[i]; k < A.row_ptr[i + 1]; ++k) s += A.val[k] * x[A.col[k]];
     r[i] = b[i] - s;
-    z[i] = r[i] / A.diag[i];
-    p[i] = z[i];
+  }
+};
+struct Copy {
+  const real* src;
+  real* dst;
+  MPS_HD void operator()(int i) const { dst[i] = src[i]; }
+};
+struct JacobiApply {
+  const real* diag;
+  const real* r;
+  real* z;
+  MPS_HD void operator()(int i) const { z[i] = r[i] / diag[i]; }
+};
+// One Jacobi sweep for A z = r: z += (r - A z) / diag, from t = A z.
+struct JacobiSweep {
+  const real* diag;
+  const real *r, *t;
+  real* z;
+  MPS_HD void operator()(int i) const { z[i] += (r[i] - t[i]) / diag[i]; }
+};
+// z = M^-1 r on block b: forward sweep (D + L) y = r, backward (D + U) z = D y,
+// L and U the couplings inside the block.
+struct BlockSgs {
+  CsrMatrix A;
+  const real* r;
+  real* z;
+  int n, block;
+  MPS_HD void operator()(int b) const {
+    const int lo = b * block, hi = lo + block < n ? lo + block : n;
+    for (int i = lo; i < hi; ++i) {
+      real s = r[i];
+      for (int k = A.row_ptr[i]; k < A.row_ptr[i + 1]; ++k) {
+        const int j = A.col[k];
+        if (j >= lo && j < i) s -= A.val[k] * z[j];
+      }
+      z[i] = s / A.diag[i];
+    }
+    for (int i = hi - 1; i >= lo; --i) {
+      real s = 0;
+      for (int k = A.row_ptr[i]; k < A.row_ptr[i + 1]; ++k) {
+        const int j = A.col[k];
+        if (j > i && j < hi) s += A.val[k] * z[j];
+      }
+      z[i] -= s / A.diag[i];
+    }
   }
 };
 struct Dot {
   const real *u, *v;
   MPS_HD real operator()(int i) const { return u[i] * v[i]; }
 };
-// x += alpha p; r -= alpha q; z = r / diag; returns (r.r, r.z) through DotRZ
+// x += alpha p; r -= alpha q
 struct Update {
-  const real* diag;
   const real *p, *q;
   real alpha;
-  real *x, *r, *z;
+  real *x, *r;
   MPS_HD void operator()(int i) const {
     x[i] += alpha * p[i];
     r[i] -= alpha * q[i];
-    z[i] = r[i] / diag[i];
   }
 };
 struct DotRZ {
@@ -92,10 +141,11 @@ class Pcg {
  public:
   using vec = typename Exec::template vector<real>;
 
-  SolveInfo solve(const CsrMatrix& A, const real* b, real* x, int n, real tol, int max_iter) {
+  SolveInfo solve(const CsrMatrix& A, const real* b, real* x, int n, real tol, int max_iter,
+                  const PreconditionerChoice& pc = {}) {
     using namespace pcg_detail;
     if (int(r_.size()) < n) {
-      r_.resize(n); z_.resize(n); p_.resize(n); q_.resize(n);
+      r_.resize(n); z_.resize(n); p_.resize(n); q_.resize(n); t_.resize(n);
     }
     real *r = r_.data(), *z = z_.data(), *p = p_.data(), *q = q_.data();
     SolveInfo info;
@@ -104,13 +154,16 @@ class Pcg {
       Exec::for_each(n, Zero{x});
       return info;
     }
-    Exec::for_each(n, Start{A, b, x, r, z, p});
+    Exec::for_each(n, Residual{A, b, x, r});
+    precondition(A, r, z, n, pc);
+    Exec::for_each(n, Copy{z, p});
     Pair rz = Exec::reduce(n, Pair{0, 0}, DotRZ{r, z}, AddPair{});
     const real stop = tol * tol * bb;
     while (rz.a > stop && info.iterations < max_iter) {
       Exec::for_each(n, SpMV{A, p, q});
       const real pq = Exec::reduce(n, real(0), Dot{p, q}, Add{});
-      Exec::for_each(n, Update{A.diag, p, q, rz.b / pq, x, r, z});
+      Exec::for_each(n, Update{p, q, rz.b / pq, x, r});
+      precondition(A, r, z, n, pc);
       const Pair next = Exec::reduce(n, Pair{0, 0}, DotRZ{r, z}, AddPair{});
       Exec::for_each(n, Direction{z, next.b / rz.b, p});
       rz = next;
@@ -122,7 +175,22 @@ class Pcg {
   }
 
  private:
-  vec r_, z_, p_, q_;
+  void precondition(const CsrMatrix& A, const real* r, real* z, int n, const PreconditionerChoice& pc) {
+    using namespace pcg_detail;
+    if (pc.kind == PRECOND_BLOCK_SGS) {
+      Exec::for_each((n + pc.block - 1) / pc.block, BlockSgs{A, r, z, n, pc.block});
+      return;
+    }
+    Exec::for_each(n, JacobiApply{A.diag, r, z});
+    if (pc.kind != PRECOND_POLYNOMIAL) return;
+    for (int m = 0; m < pc.degree; ++m) {
+      Exec::for_each(n, SpMV{A, z, t_.data()});
+      Exec::for_each(n, JacobiSweep{A.diag, r, t_.data(), z});
+    }
+  }
+
+ private:
+  vec r_, z_, p_, q_, t_;
 };
 
 }  // namespace mps

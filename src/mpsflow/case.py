@@ -80,7 +80,9 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "re_number_density": F("float", 2.1, "Effective radius for the number density, gradient, "
                                "divergence and the free-surface test.",
                                "l0", ge=1.5, le=5.0),
-        "re_laplacian": F("float", 3.1, "Effective radius for the Laplacian.", "l0", ge=1.5, le=6.0),
+        "re_laplacian": F("float", 2.1, "Effective radius for the Laplacian (viscosity and the pressure "
+                          "equation); 2.1 is as accurate as 3.1 on every validation case and 3.5× cheaper in "
+                          "3D (docs/validation.md).", "l0", ge=1.5, le=6.0),
         "gamma": F("float", 0.01, "Weight γ of the number-density term in the mixed pressure source "
                    "b = (1-γ) ρ/dt ∇·u* - γ ρ/dt² (n*-n0)/n0 (0 = pure divergence).", ge=0, le=1),
         "surface_beta_low": F("float", 0.80, "n/n0 below which a particle is a free-surface particle "
@@ -110,7 +112,13 @@ SCHEMA: dict[str, dict[str, Field]] = {
     "solver": {
         "tolerance": F("float", 1e-8, "Relative residual at which the pressure solve stops.", gt=0, le=0.1),
         "max_iterations": F("int", 2000, "Iteration limit of the pressure solve.", ge=1),
-        "preconditioner": F("str", "jacobi", "Preconditioner of the pressure solve.", choices=("jacobi",)),
+        "preconditioner": F("str", "jacobi", "Preconditioner of the pressure solve: `jacobi` (diagonal), "
+                            "`block_sgs` (symmetric Gauss-Seidel within blocks of cell-sorted particles), "
+                            "`polynomial` (Jacobi sweeps, a truncated Neumann series); "
+                            "docs/performance.md compares them.",
+                            choices=("jacobi", "block_sgs", "polynomial")),
+        "preconditioner_block": F("int", 512, "Rows per block of `block_sgs`.", ge=1),
+        "preconditioner_degree": F("int", 2, "Jacobi sweeps of `polynomial`.", ge=1, le=10),
     },
     "domain": {
         "min": F("vec", None, "Lower corner of the simulation domain; unset = from the geometry.", "m"),

@@ -10,6 +10,7 @@ from . import _core
 from .geometry import ParticleSet, build, dummy_layers_needed
 
 GRADIENT_FORMS = {"symmetric": 0, "koshizuka": 1}
+PRECONDITIONERS = {"jacobi": 0, "block_sgs": 1, "polynomial": 2}  # cpp/solver/preconditioner.hpp
 
 
 def vertical_axis(dim: int) -> int:
@@ -40,6 +41,9 @@ def params_from_case(raw: dict) -> "_core.Params":
     p.restitution = mps["collision_restitution"]
     p.solver_tolerance = sv["tolerance"]
     p.solver_max_iterations = sv["max_iterations"]
+    p.preconditioner = PRECONDITIONERS[sv["preconditioner"]]
+    p.preconditioner_block = sv["preconditioner_block"]
+    p.preconditioner_degree = sv["preconditioner_degree"]
     p.skin = mps["neighbor_skin"] * l0
     return p
 

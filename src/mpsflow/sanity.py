@@ -23,7 +23,8 @@ from .case import CaseError, _fmt
 from .geometry import dummy_layers_needed
 
 PARTICLE_BYTES = 232      # solver state per particle
-NEIGHBOUR_BYTES = 14.4    # PPE matrix entry + neighbour bookkeeping per Laplacian neighbour
+NEIGHBOUR_BYTES = 9.6     # PPE matrix entry (float value + int column, 20 % reserve) per Laplacian neighbour
+LIST_BYTES = 4.8          # neighbour-list entry (int, 20 % reserve) per candidate within re + skin
 GENERATION_BYTES = 96     # numpy temporaries per lattice point while geometry.build runs
 MAX_STEPS = 10**8
 MIN_TOLERANCE = 1e-15     # a relative residual double precision can still reach
@@ -105,8 +106,10 @@ def estimate(raw: dict) -> dict:
     cells = _prod(max(1, _ceil((b - a) / cell)) for a, b in zip(lo, hi))
     # memory: solver state + PPE matrix + cell tables (a histogram per thread), or the generation peak
     r = max(m["re_number_density"], m["re_laplacian"])
-    neighbours = math.pi * r * r - 1 if dim == 2 else 4 / 3 * math.pi * r**3 - 1
-    solver = count * (PARTICLE_BYTES + 64 + neighbours * NEIGHBOUR_BYTES) + cells * 4 * (2 + (os.cpu_count() or 1))
+    ball = (lambda q: math.pi * q * q - 1) if dim == 2 else (lambda q: 4 / 3 * math.pi * q**3 - 1)
+    neighbours, candidates = ball(m["re_laplacian"]), ball(r + m["neighbor_skin"])
+    solver = (count * (PARTICLE_BYTES + 64 + neighbours * NEIGHBOUR_BYTES) + (fluid + wall) * candidates * LIST_BYTES
+              + cells * 4 * (2 + (os.cpu_count() or 1)))
     memory = max(solver, GENERATION_BYTES * (biggest_solid + fluid))
     # output: snapshots (uncompressed VTU) and the probe/gauge CSV rows
     t, out = raw["time"], raw["output"]
