@@ -17,7 +17,7 @@ python3 -c "import mpsflow._core as c; r = c.cuda_unavailable_reason(); print('G
 python3 -m pytest -q tests/test_gpu.py tests/test_operators.py -rs 2>&1 | tee "$out/tests.txt" | tail -5
 
 # timing: ~1.4 M particles (l0 = 0.0085 m) on the GPU, the same case on all CPU cores for 3 steps
-python3 bench/timing.py --case dambreak3d --set particles.spacing=0.0085 --backend cuda --steps 100 \
+python3 -m mpsflow.cli bench --case dambreak3d --set particles.spacing=0.0085 --backend cuda --steps 100 \
     --warmup 10 --json "$out/timing_gpu.json" | tee "$out/timing_gpu.txt"
-python3 bench/timing.py --case dambreak3d --set particles.spacing=0.0085 --backend cpu --threads 0 --steps 3 \
+python3 -m mpsflow.cli bench --case dambreak3d --set particles.spacing=0.0085 --backend cpu --threads 0 --steps 3 \
     --warmup 1 --json "$out/timing_cpu.json" | tee "$out/timing_cpu.txt"

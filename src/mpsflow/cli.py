@@ -68,6 +68,16 @@ def cmd_inspect(a) -> int:
     return 0
 
 
+def cmd_bench(a) -> int:
+    from .bench import run
+    try:
+        threads = [int(t) for t in a.threads.split(",")]
+    except ValueError:
+        raise CaseError(f"--threads {a.threads}: expected comma-separated thread counts, e.g. 1,2") from None
+    run(a.case, a.overrides, threads, a.backend, a.steps, a.warmup, a.until, a.json)
+    return 0
+
+
 def cmd_cases(a) -> int:
     for name, path in sorted(shipped_cases().items()):
         case = load_case(path)
@@ -98,6 +108,17 @@ def parser() -> argparse.ArgumentParser:
     i.add_argument("--json", help="also write the report as JSON to this file")
     i.add_argument("--picture", help="PNG of the initial geometry (default: NAME_geometry.png)")
     i.set_defaults(func=cmd_inspect)
+    b = sub.add_parser("bench", help="time the solver on a benchmark case (output off) and print a table")
+    b.add_argument("--case", default="dambreak3d",
+                   help="dambreak3d (l0 = 0.02 m), bend (the bend case at l0 = 0.03 m), or any case name/file")
+    b.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    b.add_argument("--steps", type=int, default=20, help="timed steps (default 20)")
+    b.add_argument("--until", type=float, help="instead of --steps: time until this simulated time (s)")
+    b.add_argument("--warmup", type=int, default=3, help="untimed steps first (default 3)")
+    b.add_argument("--threads", default="0", help="comma-separated CPU thread counts, 0 = all cores (default 0)")
+    b.add_argument("--backend", default="cpu", choices=["cpu", "cuda"])
+    b.add_argument("--json", help="also write the numbers to this JSON file")
+    b.set_defaults(func=cmd_bench)
     c = sub.add_parser("cases", help="list the shipped cases")
     c.set_defaults(func=cmd_cases)
     return ap

@@ -1,0 +1,97 @@
+"""`mpsflow bench`: the solver's speed on fixed cases, output off.
+
+Prints, per backend and thread count: particles by kind, dt, seconds per step
+and per 1000 steps, wall seconds per simulated second, particle-steps per
+second (and per core), PPE iterations per step and seconds per iteration, the
+split over the stages of the step, memory per particle, and the parallel
+speed-up. The first `--warmup` steps are not timed.
+"""
+from __future__ import annotations
+
+import json
+import os
+import platform
+import resource
+import time
+
+from .case import load_case
+from .model import build_model, make_solver
+from .sanity import estimate
+
+# The benchmark cases of issue 6 (dambreak3d at l0 = 0.02 m; the bend at 0.03 m).
+CASES = {"dambreak3d": ("dambreak3d", []), "bend": ("bend_dam_break", ["spacing=0.03"])}
+STAGES = ("neighbor_search", "number_density", "viscosity_gravity", "collision", "free_surface",
+          "ppe_assembly", "ppe_solve", "pressure_gradient")
+
+
+def measure(model, backend: str, threads: int, steps: int, warmup: int, until: float | None) -> dict:
+    s = make_solver(model, backend, threads)
+    s.step(warmup)
+    before, it0, t_sim0 = dict(s.stage_seconds()), s.ppe_iterations_total(), s.info()["time"]
+    t0 = time.perf_counter()
+    if until is None:
+        info = s.step(steps)
+    else:
+        while s.info()["time"] < until - 1e-12:
+            info = s.step(10)
+    wall = time.perf_counter() - t0
+    done = int(info["step"]) - warmup
+    after = s.stage_seconds()
+    n = int(info["active"])
+    iterations = (s.ppe_iterations_total() - it0) / done
+    stages = {k: (after.get(k, 0) - before.get(k, 0)) / done for k in STAGES}
+    simulated = info["time"] - t_sim0
+    cores = threads or os.cpu_count()
+    return {"backend": backend, "threads": threads, "cores": cores, "particles": n, "steps": done,
+            "simulated_seconds": simulated, "mean_dt": simulated / done,
+            "seconds_per_step": wall / done, "seconds_per_1000_steps": 1000 * wall / done,
+            "wall_seconds_per_simulated_second": wall / simulated,
+            "particle_steps_per_second": n * done / wall,
+            "particle_steps_per_second_per_core": n * done / wall / (cores if backend == "cpu" else 1),
+            "ppe_iterations_per_step": iterations,
+            "seconds_per_ppe_iteration": stages["ppe_solve"] / iterations if iterations else 0.0,
+            "stages": stages}
+
+
+def table(rows: list[dict]) -> str:
+    head = (f"{'backend':7s} {'thr':>3s} {'s/step':>7s} {'s/1000st':>8s} {'wall s/sim s':>12s} {'Mpst/s':>7s} "
+            f"{'kpst/s/core':>11s} {'PPE it':>6s} {'ms/it':>6s}  " + " ".join(f"{k[:9]:>9s}" for k in STAGES))
+    out = [head]
+    for r in rows:
+        out.append(f"{r['backend']:7s} {r['threads']:3d} {r['seconds_per_step']:7.3f} {r['seconds_per_1000_steps']:8.0f} "
+                   f"{r['wall_seconds_per_simulated_second']:12.0f} {r['particle_steps_per_second'] / 1e6:7.3f} "
+                   f"{r['particle_steps_per_second_per_core'] / 1e3:11.0f} {r['ppe_iterations_per_step']:6.1f} "
+                   f"{1e3 * r['seconds_per_ppe_iteration']:6.2f}  "
+                   + " ".join(f"{100 * r['stages'][k] / r['seconds_per_step']:8.1f}%" for k in STAGES))
+    return "\n".join(out)
+
+
+def run(case_name: str, overrides: list[str], threads: list[int], backend: str, steps: int, warmup: int,
+        until: float | None, json_path: str | None, case_file=None) -> dict:
+    from .cli import case_path
+    name, preset = CASES.get(case_name, (case_name, []))
+    case = load_case(case_file or case_path(name), preset + list(overrides))
+    model = build_model(case.raw)
+    counts = model.particles.counts()
+    est = estimate(case.raw)
+    print(f"{case_name}: l0 = {model.spacing} m, {counts['fluid']:,} fluid + {counts['wall']:,} wall + "
+          f"{counts['dummy']:,} dummy particles, solver {case.raw['solver']['preconditioner']}-PCG "
+          f"(tolerance {case.raw['solver']['tolerance']:g}); {platform.node()}, {os.cpu_count()} cores, "
+          f"{time.strftime('%Y-%m-%d %H:%M')}")
+    rows = [measure(model, backend, t, steps, warmup, until) for t in threads]
+    print(table(rows))
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    total = sum(counts.values())
+    print(f"memory per particle: {est['memory_bytes'] / total:.0f} B estimated, "
+          f"{peak / total:.0f} B peak resident (whole process)")
+    if len(rows) > 1:
+        print(f"speed-up {rows[0]['threads']} -> {rows[-1]['threads']} threads: "
+              f"{rows[0]['seconds_per_step'] / rows[-1]['seconds_per_step']:.2f}x")
+    result = {"case": case_name, "overrides": preset + list(overrides), "counts": counts, "machine": platform.node(),
+              "cores": os.cpu_count(), "date": time.strftime("%Y-%m-%d"), "runs": rows,
+              "memory_bytes_per_particle_estimated": est["memory_bytes"] / total,
+              "peak_resident_bytes_per_particle": peak / total}
+    if json_path:
+        with open(json_path, "w") as f:
+            json.dump(result, f, indent=2)
+    return result
