@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import os
 import platform
-import resource
 import time
 
 from .case import load_case
@@ -24,7 +23,17 @@ STAGES = ("neighbor_search", "number_density", "viscosity_gravity", "collision",
           "ppe_assembly", "ppe_solve", "pressure_gradient")
 
 
+def resident_bytes() -> int:
+    """The process's current resident memory (Linux), 0 where unknown."""
+    try:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError):
+        return 0
+
+
 def measure(model, backend: str, threads: int, steps: int, warmup: int, until: float | None) -> dict:
+    rss0 = resident_bytes()
     s = make_solver(model, backend, threads)
     s.step(warmup)
     before, it0, t_sim0 = dict(s.stage_seconds()), s.ppe_iterations_total(), s.info()["time"]
@@ -50,7 +59,7 @@ def measure(model, backend: str, threads: int, steps: int, warmup: int, until: f
             "particle_steps_per_second_per_core": n * done / wall / (cores if backend == "cpu" else 1),
             "ppe_iterations_per_step": iterations,
             "seconds_per_ppe_iteration": stages["ppe_solve"] / iterations if iterations else 0.0,
-            "stages": stages}
+            "stages": stages, "solver_resident_bytes": resident_bytes() - rss0}
 
 
 def table(rows: list[dict]) -> str:
@@ -80,17 +89,17 @@ def run(case_name: str, overrides: list[str], threads: list[int], backend: str, 
           f"{time.strftime('%Y-%m-%d %H:%M')}")
     rows = [measure(model, backend, t, steps, warmup, until) for t in threads]
     print(table(rows))
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     total = sum(counts.values())
-    print(f"memory per particle: {est['memory_bytes'] / total:.0f} B estimated, "
-          f"{peak / total:.0f} B peak resident (whole process)")
+    measured = rows[0]["solver_resident_bytes"] / total  # host memory the first solver added (CPU runs)
+    print(f"memory per particle: {est['memory_bytes'] / total:.0f} B estimated, {measured:.0f} B measured "
+          f"(resident memory added by the solver)")
     if len(rows) > 1:
         print(f"speed-up {rows[0]['threads']} -> {rows[-1]['threads']} threads: "
               f"{rows[0]['seconds_per_step'] / rows[-1]['seconds_per_step']:.2f}x")
     result = {"case": case_name, "overrides": preset + list(overrides), "counts": counts, "machine": platform.node(),
               "cores": os.cpu_count(), "date": time.strftime("%Y-%m-%d"), "runs": rows,
               "memory_bytes_per_particle_estimated": est["memory_bytes"] / total,
-              "peak_resident_bytes_per_particle": peak / total}
+              "memory_bytes_per_particle_measured": measured}
     if json_path:
         with open(json_path, "w") as f:
             json.dump(result, f, indent=2)
