@@ -68,6 +68,27 @@ def cmd_inspect(a) -> int:
     return 0
 
 
+def _numbers(text: str, option: str) -> list[float]:
+    try:
+        values = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        values = []
+    if not values or any(v <= 0 for v in values):
+        raise CaseError(f"{option} {text!r}: expected positive numbers separated by commas, e.g. 0.58,0.68")
+    return values
+
+
+def cmd_study_bend(a) -> int:
+    from .studies.bend import run_study
+    levels, times = _numbers(a.levels, "--levels"), _numbers(a.times, "--times")
+    run_study(Path(a.out), levels, a.spacing, a.end, times, a.backend, a.threads, a.overrides,
+              progress=not a.quiet)
+    print(f"mpsflow study bend: results in {a.out} (per level: {a.out}/level_*/; comparison: profiles.png, "
+          f"probe_maxima.png/.csv, timing.csv)")
+    print((Path(a.out) / "timing.csv").read_text().rstrip())
+    return 0
+
+
 def cmd_cases(a) -> int:
     for name, path in sorted(shipped_cases().items()):
         case = load_case(path)
@@ -98,12 +119,29 @@ def parser() -> argparse.ArgumentParser:
     i.add_argument("--json", help="also write the report as JSON to this file")
     i.add_argument("--picture", help="PNG of the initial geometry (default: NAME_geometry.png)")
     i.set_defaults(func=cmd_inspect)
+    st = sub.add_parser("study", help="run and compare several runs of a case")
+    studies = st.add_subparsers(dest="study", required=True)
+    b = studies.add_parser("bend", help="the dam break through the 90-degree bend for several water levels "
+                           "(resumable: rerun the same command to continue)")
+    b.add_argument("--levels", default="0.58,0.68,0.78", help="initial water levels [m] (default: %(default)s)")
+    b.add_argument("--spacing", type=float, default=0.03, help="particle spacing l0 [m] (default: %(default)s)")
+    b.add_argument("--out", required=True, help="study folder: one subfolder per level, comparisons on top")
+    b.add_argument("--end", type=float, help="simulated end time [s] (default: the case's, 10 s)")
+    b.add_argument("--times", default="3,5,7", help="times of the profiles and snapshots [s]; the surface "
+                   "velocity map is drawn at the last (default: %(default)s)")
+    b.add_argument("--threads", type=int, default=0, help="CPU threads (default: all cores)")
+    b.add_argument("--backend", default="cpu", choices=["cpu", "cuda", "auto"])
+    b.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a case key for every level, e.g. --set time.output_interval=0.25")
+    b.add_argument("--quiet", action="store_true", help="no progress bar")
+    b.set_defaults(func=cmd_study_bend)
     c = sub.add_parser("cases", help="list the shipped cases")
     c.set_defaults(func=cmd_cases)
     return ap
 
 
 def main(argv=None) -> int:
+    from .post.results import ResultError
     from .runner import RunError, RunInterrupted
     a = parser().parse_args(argv)
     try:
@@ -111,7 +149,7 @@ def main(argv=None) -> int:
     except RunInterrupted as e:
         print(f"mpsflow: {e}", file=sys.stderr)
         return 130
-    except (CaseError, RunError) as e:
+    except (CaseError, RunError, ResultError) as e:
         print(f"mpsflow: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -1,0 +1,2 @@
+"""Post-processing of result folders: snapshots and CSV series, centre-line
+profiles and plan-view maps of the free surface, figures."""

@@ -1,0 +1,1 @@
+"""Studies: several runs of one case (parameters varied) and their comparison."""
