@@ -33,8 +33,11 @@ from physics import shipped
 G, LEVEL, L0, END = 9.81, 0.58, 0.06, 1.0
 TIMES = ("0.5", "1")
 THREADS = os.environ.get("MPSFLOW_TEST_THREADS", "2")
-STUDY = ["study", "bend", "--levels", f"{LEVEL}", "--spacing", f"{L0}", "--end", f"{END}",
-         "--times", ",".join(TIMES), "--threads", THREADS, "--set", "time.output_interval=0.1", "--quiet"]
+
+
+def study_args(end=END, times=TIMES):
+    return ["study", "bend", "--levels", f"{LEVEL}", "--spacing", f"{L0}", "--end", f"{end}", "--times",
+            ",".join(times), "--threads", THREADS, "--set", "time.output_interval=0.1", "--quiet"]
 
 
 def mpsflow(*args):
@@ -50,7 +53,7 @@ def table(path):
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
     out = tmp_path_factory.mktemp("bend") / "study"
-    r = mpsflow(*STUDY, "--out", str(out))
+    r = mpsflow(*study_args(), "--out", str(out))
     assert r.returncode == 0, r.stderr
     return out
 
@@ -102,6 +105,9 @@ def test_every_output_has_its_shape(study):
     surface = np.array([r[2:] for r in rows], dtype=float)
     wet = np.isfinite(surface)
     assert wet[s < 2.3].all() and not wet[s > 8].any()  # the reservoir is wet, the channel's end still dry
+    names, rows = table(folder / "profile_features.csv")
+    assert names[:3] == ["time_s", "snapshot_time_s", "s_peak_channel_m"] and len(names) == 10
+    assert [float(r[1]) for r in rows] == [float(t) for t in TIMES]  # snapshots exactly at the times
     names, rows = table(folder / "probe_maxima.csv")
     assert names == ["probe", "place", "height_above_bed_m", "max_pa", "time_of_max_s", "max_mean_0.05s_pa"]
     assert [r[0] for r in rows] == [f"{p}_{h}" for p in "ABC" for h in ("05", "15", "25", "35", "45")]
@@ -123,11 +129,11 @@ def test_every_output_has_its_shape(study):
 
 def test_rerun_does_not_run_a_completed_level_again(study):
     before = (level_folder(study) / "summary.json").read_text()
-    r = mpsflow(*STUDY, "--out", str(study))
+    r = mpsflow(*study_args(), "--out", str(study))
     assert r.returncode == 0, r.stderr
     assert "already completed, not run again" in r.stdout
     assert (level_folder(study) / "summary.json").read_text() == before
-    r = mpsflow(*STUDY[:7], "0.5", *STUDY[8:], "--out", str(study))  # --end 0.5: other settings
+    r = mpsflow(*study_args(0.5, ["0.5"]), "--out", str(study))  # another end time
     assert r.returncode == 2 and "other settings" in r.stderr
 
 

@@ -40,17 +40,16 @@ class BendGeometry:
         if p["bend_sign"] != 1:
             raise StudyError(f"parameters.bend_sign = {p['bend_sign']}: the case's containers build only "
                              "the bend towards +y (bend_sign = 1)")
-        self.gate_x = p["reservoir_length"]
         self.y_axis = p["channel_offset"] + p["channel_width"] / 2
         self.x_corner = p["reservoir_length"] + p["reach1"] + p["channel_width"] / 2
         self.y_end = p["channel_offset"] + p["channel_width"] + p["reach2"]
         self.line = Centreline([(0.0, self.y_axis), (self.x_corner, self.y_axis), (self.x_corner, self.y_end)])
-        self.s_gate = self.gate_x
+        self.s_gate = p["reservoir_length"]  # the gate's centre-line coordinate (and x)
         self.s_bend = (self.x_corner - p["channel_width"] / 2, self.x_corner + p["channel_width"] / 2)
 
     def bed(self, s):
         """Bed elevation under the centre line: the reservoir floor, then the channel bed (m)."""
-        return np.where(np.asarray(s) < self.gate_x, 0.0, self.params["step"])
+        return np.where(np.asarray(s) < self.s_gate, 0.0, self.params["step"])
 
     def boxes_plan(self, raw: dict):
         return [(c["min"][:2], c["max"][:2]) for c in raw["container"]]

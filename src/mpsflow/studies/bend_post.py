@@ -58,7 +58,7 @@ def profiles(lv: Level, times) -> dict:
         cols[f"surface_m_{_tag(t)}"] = surface_profile(lv.geom.line, f.pos, f.density, s, lv.l0)
     csv = write_table(lv.folder / "profile.csv", list(cols), zip(*cols.values()))
     feats = write_table(lv.folder / "profile_features.csv", FEATURE_COLUMNS,
-                        [(t, snap_times[t], *profile_features(lv.geom, s, cols[f"surface_m_{_tag(t)}"]))
+                        [(t, snap_times[t], *profile_features(lv.geom, s, cols[f"surface_m_{_tag(t)}"], lv.l0))
                          for t in times])
     fig, axs = figure(len(times), 1, size=(11, 2.4 * len(times) + 1), sharex=True)
     for ax, t in zip(axs[:, 0], times):
@@ -81,12 +81,13 @@ FEATURE_COLUMNS = ["time_s", "snapshot_time_s", "s_peak_channel_m", "depth_peak_
 HIGH_WATER = 0.9  # the high-water zone: where the channel depth is at least this fraction of its maximum
 
 
-def profile_features(geom: BendGeometry, s: np.ndarray, surface: np.ndarray) -> tuple:
+def profile_features(geom: BendGeometry, s: np.ndarray, surface: np.ndarray, l0: float) -> tuple:
     """The quantities of the paper's reported profile features (SPEC section 2): where the channel's water
     is deepest (overall, before the bend, after it) and the extent of the high-water zone. Depth is
-    measured from the nominal channel bed; NaN where the channel is dry."""
+    measured from the nominal channel bed; NaN where the channel is dry. Stations whose 2 l0 column
+    reaches into the reservoir are left out."""
     depth = surface - geom.params["step"]
-    ch = (s >= geom.s_gate) & np.isfinite(depth)
+    ch = (s >= geom.s_gate + 2 * l0) & np.isfinite(depth)
 
     def peak(mask):
         if not mask.any():
@@ -143,8 +144,8 @@ def surface_velocity(lv: Level, t: float) -> dict:
 def flow_snapshots(lv: Level, times) -> dict:
     fluids = [lv.fluid_at(t) for t in times]
     vmax = max(float(np.percentile(f.speed, 99.5)) for f in fluids) or 1.0
-    (_, x1), (_, y1) = (0, lv.geom.x_corner + 0.4), (0, lv.geom.y_end + 0.2)
-    xe, ye = np.arange(-0.1, x1, lv.l0), np.arange(-0.1, y1, lv.l0)
+    xe = np.arange(-0.1, lv.geom.x_corner + 0.4, lv.l0)
+    ye = np.arange(-0.1, lv.geom.y_end + 0.2, lv.l0)
     out = {}
     for t, f in zip(times, fluids):
         top = top_surface(f.pos, f.vel, f.density, xe, ye)
@@ -286,7 +287,7 @@ def compare_levels(folders: dict, out: Path, times) -> dict:
     maxima_csv = write_table(out / "probe_maxima.csv", ["water_level_m"] + MAXIMA_COLUMNS, rows)
     fig, axs = figure(1, 3, size=(13, 5), sharey=True)
     for ax, place in zip(axs[0], PLACES):
-        for k, lvl in enumerate(levels):
+        for lvl in levels:
             r = [x for x in rows if x[0] == lvl and x[2] == place]
             h = [x[3] for x in r]
             line, = ax.plot([x[4] / 1e3 for x in r], h, "o-", label=f"{lvl:g} m: maximum")
