@@ -100,6 +100,7 @@ NB_MODULE(_core, m) {
       .def_rw("clip_negative_pressure", &Params::clip_negative_pressure)
       .def_rw("compressibility", &Params::compressibility)
       .def_rw("collision_distance", &Params::collision_distance)
+      .def_rw("collision_distance_solid", &Params::collision_distance_solid)
       .def_rw("restitution", &Params::restitution)
       .def_rw("solver_tolerance", &Params::solver_tolerance)
       .def_rw("solver_max_iterations", &Params::solver_max_iterations)

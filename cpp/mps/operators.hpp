@@ -79,6 +79,10 @@ struct Advect {
 // Collision safeguard: a fluid particle approaching a neighbour closer than the
 // collision distance loses the approaching part of the relative velocity
 // (partly restored by the restitution coefficient); solids have infinite mass.
+// Solids use their own, larger distance: a fluid particle passing through a
+// square wall lattice at the centre of a cell stays l0/sqrt(2) from its
+// particles, so a distance below that lets it fall through a dry bed, where the
+// wall particles have P = 0 and give no pressure repulsion.
 struct CollisionImpulse {
   ParticleView v;
   Params p;
@@ -87,8 +91,9 @@ struct CollisionImpulse {
     Vec3 du{0, 0, 0};
     if (v.kind[i] == FLUID) {
       const Vec3 ui = v.vel[i];
-      for_each_neighbor(v.nb, i, p.collision_distance, [&](int j, Vec3 d, real r) {
-        if (r <= 0) return;
+      const real reach = fmax(p.collision_distance, p.collision_distance_solid);
+      for_each_neighbor(v.nb, i, reach, [&](int j, Vec3 d, real r) {
+        if (r <= 0 || r >= (v.kind[j] == FLUID ? p.collision_distance : p.collision_distance_solid)) return;
         const Vec3 e = (1.0 / r) * d;
         const real approach = dot(ui - v.vel[j], e);
         if (approach <= 0) return;

@@ -20,7 +20,8 @@ struct Params {
   int gradient = GRADIENT_SYMMETRIC;
   bool clip_negative_pressure = true;
   real compressibility = 0.45e-9;  // 1/Pa; keeps the PPE regular for enclosed clusters
-  real collision_distance = 0.005;
+  real collision_distance = 0.005;        // fluid-fluid
+  real collision_distance_solid = 0.008;  // fluid-wall/dummy
   real restitution = 0.2;
   real solver_tolerance = 1e-8;
   int solver_max_iterations = 2000;

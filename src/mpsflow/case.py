@@ -101,6 +101,9 @@ SCHEMA: dict[str, dict[str, Field]] = {
                              "1/Pa", ge=0),
         "collision_distance": F("float", 0.5, "Particles closer than this are pushed apart "
                                 "(0 disables the collision model).", "l0", ge=0, lt=1),
+        "collision_distance_wall": F("float", 0.8, "The same between a fluid particle and wall or dummy "
+                                     "particles; above l0/√2 ≈ 0.71 so that no particle slips through the "
+                                     "cells of a wall lattice (0 disables).", "l0", ge=0, lt=1),
         "collision_restitution": F("float", 0.2, "Restitution coefficient of the collision model.",
                                    ge=0, le=1),
         "dummy_layers": F("int", None, "Dummy wall layers behind the wall layer; unset = automatic "

@@ -38,6 +38,7 @@ def params_from_case(raw: dict) -> "_core.Params":
     p.clip_negative_pressure = mps["clip_negative_pressure"]
     p.compressibility = mps["compressibility"]
     p.collision_distance = mps["collision_distance"] * l0
+    p.collision_distance_solid = mps["collision_distance_wall"] * l0
     p.restitution = mps["collision_restitution"]
     p.solver_tolerance = sv["tolerance"]
     p.solver_max_iterations = sv["max_iterations"]
