@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from importlib import resources
 from pathlib import Path
@@ -75,6 +76,22 @@ def cmd_cases(a) -> int:
     return 0
 
 
+def cmd_validate(a) -> int:
+    from .runner import prepare_out_dir
+    from .validation import CASES, data_dir, validate
+    unknown = [n for n in a.names if n not in CASES]
+    if unknown:
+        raise CaseError(f"unknown validation case(s) {', '.join(unknown)}; allowed: {', '.join(CASES)}")
+    data_dir()  # before the result folder is touched
+    out = Path(a.out)
+    prepare_out_dir(out, a.overwrite)
+    results = validate(a.names, out, a.quick, a.threads or os.cpu_count() or 1, a.overrides)
+    failed = [f"{r.name}.{m.name}" for r in results for m in r.metrics if m.passed is False]
+    print(f"report: {out / 'report.md'}; " + (f"{len(failed)} metric(s) failed: {', '.join(failed)}"
+                                              if failed else "all metrics passed"))
+    return 1 if failed else 0
+
+
 def parser() -> argparse.ArgumentParser:
     from . import __version__
     ap = argparse.ArgumentParser(prog="mpsflow", description="Semi-implicit MPS free-surface flow solver")
@@ -98,6 +115,18 @@ def parser() -> argparse.ArgumentParser:
     i.add_argument("--json", help="also write the report as JSON to this file")
     i.add_argument("--picture", help="PNG of the initial geometry (default: NAME_geometry.png)")
     i.set_defaults(func=cmd_inspect)
+    from .validation import CASES
+    v = sub.add_parser("validate", help="run the validation cases against experiments and write a report "
+                       "(exit status 1 when a metric fails)")
+    v.add_argument("names", nargs="*", metavar="NAME",
+                   help=f"validation cases (default: all): {', '.join(CASES)}")
+    v.add_argument("--quick", action="store_true", help="the CI-sized versions (coarse, minutes)")
+    v.add_argument("--out", required=True, help="result folder (must be empty or new)")
+    v.add_argument("--threads", type=int, default=0, help="CPU threads (default: all cores)")
+    v.add_argument("--overwrite", action="store_true", help="replace a non-empty result folder")
+    v.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a key of every case run, e.g. --set mps.gamma=0.5 (to study a setting)")
+    v.set_defaults(func=cmd_validate)
     c = sub.add_parser("cases", help="list the shipped cases")
     c.set_defaults(func=cmd_cases)
     return ap
@@ -105,13 +134,14 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     from .runner import RunError, RunInterrupted
+    from .validation import DataError
     a = parser().parse_args(argv)
     try:
         return a.func(a)
     except RunInterrupted as e:
         print(f"mpsflow: {e}", file=sys.stderr)
         return 130
-    except (CaseError, RunError) as e:
+    except (CaseError, RunError, DataError) as e:
         print(f"mpsflow: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
