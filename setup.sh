@@ -49,7 +49,9 @@ fi
 echo "mpsflow installed in $(pwd)/.venv ($(.venv/bin/mpsflow --version))"
 
 if ((install_only)); then exit 0; fi
-out="results/dambreak2d"
-[[ -e "$out" ]] && out="results/dambreak2d-$(date +%Y%m%d-%H%M%S)"
-.venv/bin/mpsflow run dambreak2d --out "$out"
-echo "open $out/dambreak2d.pvd in ParaView; summary in $out/summary.json"
+# The main job: the flagship dam break through the 90-degree bend, 0.58 m level,
+# at a coarse l0 = 0.06 m (39,009 particles; about 10 minutes on two cores).
+out="results/bend"
+[[ -e "$out" ]] && out="results/bend-$(date +%Y%m%d-%H%M%S)"
+.venv/bin/mpsflow study bend --levels 0.58 --spacing 0.06 --out "$out"
+echo "figures and tables in $out (start with $out/README.md); particles for ParaView in $out/level_0.58/"

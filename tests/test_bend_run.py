@@ -125,6 +125,10 @@ def test_every_output_has_its_shape(study):
     for png in figures:
         h, w, _ = imread(png).shape
         assert h > 300 and w > 500, png
+    # the folder's index shows every figure and lists every table
+    index = (study / "README.md").read_text()
+    for path in figures + [folder / "profile.csv", folder / "probe_maxima.csv", study / "timing.csv"]:
+        assert f"]({path.relative_to(study)})" in index, path
 
 
 def test_rerun_does_not_run_a_completed_level_again(study):

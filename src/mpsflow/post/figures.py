@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (after choosing the backend)
 
 CAPTION_LINE = 0.16  # inches per caption line at fontsize 8
+CAPTIONS: dict[Path, str] = {}  # every figure written by this process, for the result folders' index
 
 
 def figure(rows: int = 1, cols: int = 1, size=(10, 5), **kw):
@@ -25,4 +26,5 @@ def save(fig, path: Path, caption: str, width: int = 150) -> Path:
     fig.text(0.01, 0.005, text, fontsize=8, va="bottom", ha="left")
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    CAPTIONS[Path(path)] = caption
     return Path(path)

@@ -115,7 +115,7 @@ def run_study(out: Path, levels, spacing: float, end: float | None, times, backe
               threads: int = 0, extra_overrides=(), progress: bool = True, case_file=None) -> dict:
     """Run (or resume) every level, then post-process them; returns {level: outputs}."""
     from ..cli import case_path
-    from .bend_post import compare_levels, postprocess_level
+    from .bend_post import compare_levels, postprocess_level, write_index
     case_file = case_file or case_path(CASE)
     out = Path(out)
     plans = {}
@@ -128,5 +128,6 @@ def run_study(out: Path, levels, spacing: float, end: float | None, times, backe
         print(f"mpsflow study: water level {level:g} m, l0 = {spacing:g} m -> {level_dir(out, level)}")
         run_level(level_dir(out, level), case_file, o, backend, threads, progress)
     results = {level: postprocess_level(level_dir(out, level), times) for level in levels}
-    compare_levels({level: level_dir(out, level) for level in levels}, out, times)
+    comparison = compare_levels({level: level_dir(out, level) for level in levels}, out, times)
+    write_index(out, results, comparison)
     return results

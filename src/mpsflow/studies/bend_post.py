@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..post.centreline import front, surface_profile
-from ..post.figures import figure, save
+from ..post.figures import CAPTIONS, figure, save
 from ..post.planview import draw_walls, top_surface
 from ..post.results import read_fluid, read_series, read_table, nearest_snapshot, snapshot_index, running_mean, write_table
 from .bend import BendGeometry
@@ -304,3 +304,47 @@ def compare_levels(folders: dict, out: Path, times) -> dict:
     timing = write_table(out / "timing.csv", TIMING_COLUMNS, [timing_row(lv) for lv in levels.values()])
     return {"profiles_png": profiles_png, "probe_maxima_csv": maxima_csv, "probe_maxima_png": maxima_png,
             "timing_csv": timing}
+
+
+# ------------------------------------------------------------------ index ----
+CSV_NOTES = {
+    "profile.csv": "free-surface elevation along the centre line (s_m, bed_m, surface_m_tT per output time)",
+    "profile_features.csv": "where the channel water is deepest before and after the bend, and the high-water zone",
+    "probe_maxima.csv": "maximum pressure at each wall probe (raw and of a 0.05 s running mean) and when",
+    "front.csv": "position of the water front along the centre line over time",
+    "timing.csv": "particles, steps, wall time, seconds per 1000 steps and PPE iterations of each run",
+}
+
+
+def _markdown_table(csv_path: Path) -> list[str]:
+    rows = [line.split(",") for line in csv_path.read_text().splitlines() if line]
+    return ["| " + " | ".join(r) + " |" for r in rows[:1]] + ["|" + "---|" * len(rows[0])] + \
+           ["| " + " | ".join(r) + " |" for r in rows[1:]]
+
+
+def write_index(out: Path, level_outputs: dict, comparison: dict) -> Path:
+    """README.md of a study folder: every figure with its caption, every table with what it holds."""
+    out = Path(out)
+
+    def entry(path: Path) -> str:
+        rel = path.relative_to(out)
+        if path.suffix == ".png":
+            return f"### {rel}\n\n![{rel}]({rel})\n\n{CAPTIONS.get(path, '')}\n"
+        note = CSV_NOTES.get(path.name) or ("surface speed map data" if "surface_velocity" in path.name else "")
+        return f"- [{rel}]({rel}): {note}"
+
+    lines = ["# Dam break through the 90° bend: results", "",
+             "Made by `mpsflow study bend` (case `bend_dam_break`, docs/bend.md explains the case, its assumptions "
+             "and every output). Per level: `level_*/` also holds the particle snapshots for ParaView "
+             "(`bend_dam_break.pvd`), `probes.csv`, `gauges.csv` and `summary.json`.", "",
+             "## Runs", "", *_markdown_table(out / "timing.csv"), "",
+             "## Comparison of the levels", ""]
+    lines += [entry(p) for p in comparison.values() if p.suffix == ".png"]
+    lines += [entry(p) for p in comparison.values() if p.suffix == ".csv"]
+    for level, outputs in level_outputs.items():
+        lines += ["", f"## Water level {level:g} m", ""]
+        paths = sorted(outputs.values(), key=lambda p: (p.suffix != ".png", p.name))
+        lines += [entry(p) for p in paths]
+    path = out / "README.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
