@@ -38,16 +38,18 @@ struct AddPair {
 struct Add {
   MPS_HD real operator()(real x, real y) const { return x + y; }
 };
+// (A x)_i
+MPS_HD_INLINE real row_product(const CsrMatrix& A, int i, const real* x) {
+  real s = A.diag[i] * x[i];
+  for (int k = A.row_ptr[i]; k < A.row_ptr[i + 1]; ++k) s += A.val[k] * x[A.col[k]];
+  return s;
+}
 // y = A x
 struct SpMV {
   CsrMatrix A;
   const real* x;
   real* y;
-  MPS_HD void operator()(int i) const {
-    real s = A.diag[i] * x[i];
-    for (int k = A.row_ptr[i]; k < A.row_ptr[i + 1]; ++k) s += A.val[k] * x[A.col[k]];
-    y[i] = s;
-  }
+  MPS_HD void operator()(int i) const { y[i] = row_product(A, i, x); }
 };
 // r = b - A x
 struct Residual {
@@ -55,11 +57,7 @@ struct Residual {
   const real* b;
   const real* x;
   real* r;
-  MPS_HD void operator()(int i) const {
-    real s = A.diag[i] * x[i];
-    for (int k = A.row_ptr[i]; k < A.row_ptr[i + 1]; ++k) s += A.val[k] * x[A.col[k]];
-    r[i] = b[i] - s;
-  }
+  MPS_HD void operator()(int i) const { r[i] = b[i] - row_product(A, i, x); }
 };
 struct Copy {
   const real* src;

@@ -2,8 +2,6 @@
 the validation cases and the physics tests)."""
 from __future__ import annotations
 
-from importlib import resources
-
 import numpy as np
 
 from ..case import load_case
@@ -12,7 +10,9 @@ from ..model import build_model, make_solver
 
 
 def shipped(name: str) -> str:
-    return str(resources.files("mpsflow") / "cases" / f"{name}.toml")
+    """The file of the shipped case `name` (cli.shipped_cases lists them)."""
+    from ..cli import shipped_cases
+    return str(shipped_cases()[name])
 
 
 def start(name: str, overrides=(), threads: int = 2, backend: str = "cpu"):
