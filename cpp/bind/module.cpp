@@ -172,6 +172,8 @@ NB_MODULE(_core, m) {
            "in the current particle order; the pressure becomes the solver's pressure.")
       .def("stage_seconds", &Solver::stage_seconds)
       .def("ppe_iterations_total", &Solver::ppe_iterations_total)
+      .def("binnings", &Solver::binnings, "Times the particles were binned (neighbour lists rebuilt).")
+      .def("request_rebin", &Solver::request_rebin, "Bin at the start of the next step (after a checkpoint).")
       .def("neighbor_stats",
            [](Solver& s, double re) {
              const NeighborStats st = s.neighbor_stats(re);

@@ -26,6 +26,8 @@ class Solver {
   virtual std::vector<real> sample_density(const std::vector<Vec3>& x) = 0;
   virtual std::map<std::string, double> stage_seconds() const = 0;
   virtual long ppe_iterations_total() const = 0;
+  virtual long binnings() const = 0;
+  virtual void request_rebin() = 0;
   virtual NeighborStats neighbor_stats(real re) = 0;
   virtual void evaluate_operators(const std::vector<real>& scalar, const std::vector<Vec3>& vector,
                                   const std::vector<real>& pressure, std::vector<real>& lap,
@@ -52,6 +54,8 @@ class SolverOn final : public Solver {
   std::vector<real> sample_density(const std::vector<Vec3>& x) override { return sim_.sample_density(x); }
   std::map<std::string, double> stage_seconds() const override { return sim_.stage_seconds(); }
   long ppe_iterations_total() const override { return sim_.ppe_iterations_total(); }
+  long binnings() const override { return sim_.binnings(); }
+  void request_rebin() override { sim_.request_rebin(); }
   NeighborStats neighbor_stats(real re) override { return sim_.neighbor_stats(re); }
   void evaluate_operators(const std::vector<real>& scalar, const std::vector<Vec3>& vector,
                           const std::vector<real>& pressure, std::vector<real>& lap, std::vector<real>& div,

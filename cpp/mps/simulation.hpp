@@ -46,6 +46,16 @@ namespace sim_detail {
 struct Max {
   MPS_HD real operator()(real a, real b) const { return a > b ? a : b; }
 };
+// Squared displacement since binning; a removed particle counts as infinite
+// (it must leave the arrays before its stale key is used again).
+struct Displacement2 {
+  const std::uint8_t* kind;
+  const Vec3* pos;
+  const Vec3* pos_binned;
+  MPS_HD real operator()(int i) const {
+    return kind[i] == REMOVED ? real(INFINITY) : norm2(pos[i] - pos_binned[i]);
+  }
+};
 struct FluidSpeed2 {
   const std::uint8_t* kind;
   const Vec3* vel;
@@ -92,7 +102,7 @@ class Simulation {
     upload(kind_, s.kind);
     upload(id_, s.id);
     for (auto* v : {&pnd_, &rhs_, &diag_, &tmp_real_}) v->resize(n_);
-    for (auto* v : {&vel_star_, &tmp_vec_}) v->resize(n_);
+    for (auto* v : {&vel_star_, &tmp_vec_, &pos_binned_}) v->resize(n_);
     surface_.resize(n_);
     tmp_u8_.resize(n_);
     key_.resize(n_); key_sorted_.resize(n_);
@@ -106,10 +116,11 @@ class Simulation {
 
   StepInfo step() {
     const real dt = choose_dt();
-    stage("neighbor_search", [&] { bin(); });
+    info_.rebinned = false;
+    stage("neighbor_search", [&] { refresh_neighbors(); });
     stage("viscosity_gravity", [&] { predict(dt); });
     stage("collision", [&] { collide(dt); });
-    stage("neighbor_search", [&] { rebin_if_moved(dt); });
+    stage("neighbor_search", [&] { refresh_neighbors(); });
     stage("number_density", [&] { number_density(); });
     stage("free_surface", [&] { free_surface(); });
     stage("ppe_assembly", [&] { assemble_ppe(dt); });
@@ -122,6 +133,19 @@ class Simulation {
   }
 
   // ---- the stages ----
+  // The neighbour list stays complete while no particle has moved more than
+  // skin/2 since binning (then a pair now within re was within re + skin then);
+  // past that, or when asked (request_rebin), the particles are binned again.
+  void refresh_neighbors() {
+    if (rebin_requested_ || moved_beyond_half_skin()) bin();
+  }
+
+  bool moved_beyond_half_skin() {
+    const real d2 = Exec::reduce(n_, real(0), sim_detail::Displacement2{kind_.data(), pos_.data(), pos_binned_.data()},
+                                 sim_detail::Max{});
+    return 4 * d2 > p_.skin * p_.skin;
+  }
+
   // Sort particles by cell (removed ones last) and rebuild the cell ranges.
   void bin() {
     Exec::for_each(n_, ComputeCellKey{grid_, pos_.data(), kind_.data(), key_.data()});
@@ -139,6 +163,10 @@ class Simulation {
     n_ = active;
     info_.active = n_;
     build_neighbor_list();
+    Exec::for_each(n_, CopyArray<Vec3>{pos_.data(), pos_binned_.data()});
+    rebin_requested_ = false;
+    info_.rebinned = true;
+    ++binnings_;
   }
 
   void build_neighbor_list() {
@@ -163,13 +191,6 @@ class Simulation {
     if (p_.collision_distance <= 0) return;
     Exec::for_each(n_, CollisionImpulse{view(), p_, tmp_vec_.data()});
     Exec::for_each(n_, ApplyVelocityChange{tmp_vec_.data(), dt, vel_.data(), pos_.data()});
-  }
-
-  // Neighbours stay exact while no particle moved more than skin/2 since binning.
-  void rebin_if_moved(real dt) {
-    const real umax = max_fluid_speed();
-    info_.rebinned = 2 * dt * umax > p_.skin;
-    if (info_.rebinned) bin();
   }
 
   void number_density() {
@@ -272,6 +293,10 @@ class Simulation {
   long ppe_iterations_total() const { return ppe_iterations_total_; }
   const std::map<std::string, double>& stage_seconds() const { return seconds_; }
   void set_clock(real time, long step) { info_.time = time; info_.step = step; }
+  // Bin at the start of the next step. Called after a checkpoint: a run resumed
+  // from it bins on start, so both then continue from the same particle order.
+  void request_rebin() { rebin_requested_ = true; }
+  long binnings() const { return binnings_; }
   void set_removed(long removed) { info_.removed = removed; }
 
  private:
@@ -336,7 +361,7 @@ class Simulation {
   Grid grid_;
   real dt_max_, courant_;
   int n_ = 0;
-  vec<Vec3> pos_, vel_, vel_star_, tmp_vec_;
+  vec<Vec3> pos_, vel_, vel_star_, tmp_vec_, pos_binned_;
   vec<real> pressure_, pnd_, rhs_, diag_, tmp_real_;
   vec<matrix_real> val_;
   vec<std::uint8_t> kind_, surface_, tmp_u8_;
@@ -346,7 +371,8 @@ class Simulation {
   vec<std::uint32_t> key_, key_sorted_;
   Pcg<Exec> pcg_;
   StepInfo info_;
-  long ppe_iterations_total_ = 0;
+  long ppe_iterations_total_ = 0, binnings_ = 0;
+  bool rebin_requested_ = true;
   std::map<std::string, double> seconds_;
 };
 

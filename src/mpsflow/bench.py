@@ -37,6 +37,7 @@ def measure(model, backend: str, threads: int, steps: int, warmup: int, until: f
     s = make_solver(model, backend, threads)
     s.step(warmup)
     before, it0, t_sim0 = dict(s.stage_seconds()), s.ppe_iterations_total(), s.info()["time"]
+    bins0 = s.binnings()
     t0 = time.perf_counter()
     if until is None:
         info = s.step(steps)
@@ -57,20 +58,20 @@ def measure(model, backend: str, threads: int, steps: int, warmup: int, until: f
             "wall_seconds_per_simulated_second": wall / simulated,
             "particle_steps_per_second": n * done / wall,
             "particle_steps_per_second_per_core": n * done / wall / (cores if backend == "cpu" else 1),
-            "ppe_iterations_per_step": iterations,
+            "ppe_iterations_per_step": iterations, "binnings_per_step": (s.binnings() - bins0) / done,
             "seconds_per_ppe_iteration": stages["ppe_solve"] / iterations if iterations else 0.0,
             "stages": stages, "solver_resident_bytes": resident_bytes() - rss0}
 
 
 def table(rows: list[dict]) -> str:
     head = (f"{'backend':7s} {'thr':>3s} {'s/step':>7s} {'s/1000st':>8s} {'wall s/sim s':>12s} {'Mpst/s':>7s} "
-            f"{'kpst/s/core':>11s} {'PPE it':>6s} {'ms/it':>6s}  " + " ".join(f"{k[:9]:>9s}" for k in STAGES))
+            f"{'kpst/s/core':>11s} {'PPE it':>6s} {'ms/it':>6s} {'bins':>4s}  " + " ".join(f"{k[:9]:>9s}" for k in STAGES))
     out = [head]
     for r in rows:
         out.append(f"{r['backend']:7s} {r['threads']:3d} {r['seconds_per_step']:7.3f} {r['seconds_per_1000_steps']:8.0f} "
                    f"{r['wall_seconds_per_simulated_second']:12.0f} {r['particle_steps_per_second'] / 1e6:7.3f} "
                    f"{r['particle_steps_per_second_per_core'] / 1e3:11.0f} {r['ppe_iterations_per_step']:6.1f} "
-                   f"{1e3 * r['seconds_per_ppe_iteration']:6.2f}  "
+                   f"{1e3 * r['seconds_per_ppe_iteration']:6.2f} {r['binnings_per_step']:4.2f}  "
                    + " ".join(f"{100 * r['stages'][k] / r['seconds_per_step']:8.1f}%" for k in STAGES))
     return "\n".join(out)
 

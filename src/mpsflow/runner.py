@@ -149,6 +149,7 @@ class Simulation:
         arrays = {"pos": s.positions(), "vel": s.velocities(), "pressure": s.pressures(), "kind": s.kinds(),
                   "id": s.ids()}
         path = ckpt.save(self.ckpt_dir, s.info()["step"], arrays, self.checkpoint_meta(), self.ckpt_keep)
+        s.request_rebin()  # a run resumed from here bins first: both go on from the same particle order
         self.last_ckpt_step, self.last_ckpt_wall = s.info()["step"], wallclock.perf_counter()
         return path
 
