@@ -92,7 +92,7 @@ def test_valid_case_fills_defaults(tmp_path):
     assert m.gradient == "symmetric" and m.clip_negative_pressure is True
     assert m.compressibility == 0.45e-9 and m.dummy_layers is None
     assert (m.collision_distance, m.collision_restitution) == (0.5, 0.2)
-    assert (case.solver.tolerance, case.solver.max_iterations, case.solver.preconditioner) == (1e-8, 2000, "jacobi")
+    assert (case.solver.tolerance, case.solver.max_iterations, case.solver.preconditioner) == (1e-8, 2000, "multigrid")
     assert case.domain.min is None and case.domain.max is None
     assert case.output.fields == ("velocity", "pressure", "number_density", "kind", "surface", "id")
     assert case.output.format == "vtu" and case.output.snapshots is True

@@ -22,9 +22,13 @@ struct Cpu {
     if (n > 0) omp_set_num_threads(n);
   }
 
+  // Loops shorter than this run on the calling thread: waking the team costs
+  // more than they do (the coarse multigrid levels are a few hundred cells).
+  static constexpr int MIN_PARALLEL = 4096;
+
   template <class F>
   static void for_each(int n, const F& f) {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= MIN_PARALLEL)
     for (int i = 0; i < n; ++i) f(i);
   }
 
@@ -48,7 +52,7 @@ struct Cpu {
 
   // out[i] = sum of in[0..i-1]; out has n+1 entries, out[n] = total.
   static void exclusive_scan(const int* in, int* out, int n) {
-    const int nt = omp_get_max_threads();
+    const int nt = n >= MIN_PARALLEL ? omp_get_max_threads() : 1;
     std::vector<long> part(nt + 1, 0);
 #pragma omp parallel num_threads(nt)
     {

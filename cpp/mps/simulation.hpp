@@ -13,6 +13,7 @@
 #include "mps/sampling.hpp"
 #include "neighbors/binning.hpp"
 #include "neighbors/neighbor_list.hpp"
+#include "solver/multigrid.hpp"
 #include "solver/pcg.hpp"
 
 namespace mps {
@@ -56,6 +57,11 @@ struct Displacement2 {
     return kind[i] == REMOVED ? real(INFINITY) : norm2(pos[i] - pos_binned[i]);
   }
 };
+struct UnknownMask {
+  const std::uint8_t *kind, *surface;
+  std::uint8_t* mask;
+  MPS_HD void operator()(int i) const { mask[i] = is_unknown(kind[i], surface[i]) ? 1 : 0; }
+};
 struct FluidSpeed2 {
   const std::uint8_t* kind;
   const Vec3* vel;
@@ -63,6 +69,13 @@ struct FluidSpeed2 {
     const real s = norm2(vel[i]);
     return kind[i] == FLUID ? (s == s ? s : real(INFINITY)) : real(0);  // NaN counts as infinite
   }
+};
+struct MaxInt {
+  MPS_HD int operator()(int a, int b) const { return a > b ? a : b; }
+};
+struct Count {
+  const int* c;
+  MPS_HD int operator()(int i) const { return c[i]; }
 };
 struct Triple {
   int lo, hi;
@@ -107,7 +120,7 @@ class Simulation {
     tmp_u8_.resize(n_);
     key_.resize(n_); key_sorted_.resize(n_);
     perm_.resize(n_); tmp_int_.resize(n_); row_count_.resize(n_); row_ptr_.resize(n_ + 1);
-    list_begin_.resize(n_ + 1); list_near_end_.resize(n_);
+    list_near_end_.resize(n_); list_far_begin_.resize(n_);
     cell_offset_.resize(std::size_t(grid_.num_cells()) + 2);
     bin();
     number_density();  // so that the initial state has n and the surface flag
@@ -124,6 +137,7 @@ class Simulation {
     stage("number_density", [&] { number_density(); });
     stage("free_surface", [&] { free_surface(); });
     stage("ppe_assembly", [&] { assemble_ppe(dt); });
+    stage("ppe_preconditioner", [&] { build_preconditioner(); });
     stage("ppe_solve", [&] { solve_ppe(); });
     stage("pressure_gradient", [&] { correct(dt); });
     info_.time += dt;
@@ -171,14 +185,21 @@ class Simulation {
 
   void build_neighbor_list() {
     const real near = p_.re_n + p_.skin, far = std::fmax(p_.re_n, p_.re_lap) + p_.skin;
-    Exec::for_each(n_, NeighborListCount{cells(), kind_.data(), near, far, row_count_.data(), list_near_end_.data()});
-    Exec::exclusive_scan(row_count_.data(), list_begin_.data(), n_);
-    int total = 0;
-    Exec::download(list_begin_, &total, 1, n_);
-    if (int(list_index_.size()) < total) list_index_.resize(std::size_t(total * 1.2) + 16);
-    Exec::for_each(n_, NeighborListFill{cells(), kind_.data(), near, far, list_begin_.data(),
-                                        list_near_end_.data(), list_index_.data()});
-    list_ = NeighborList{list_begin_.data(), list_near_end_.data(), list_index_.data(), near, far};
+    for (;;) {
+      const long cap = list_capacity_;
+      if (list_index_.size() < std::size_t(n_) * cap) list_index_.resize(std::size_t(n_) * cap);
+      Exec::for_each(n_, NeighborListFill{cells(), kind_.data(), near, far, cap, list_near_end_.data(),
+                                          list_far_begin_.data(), list_index_.data(), row_count_.data()});
+      const int most = Exec::reduce(n_, 0, sim_detail::Count{row_count_.data()}, sim_detail::MaxInt{});
+      const long wanted = long(most * 1.25) + 8;  // a margin over the largest count
+      if (most > cap) {  // overflowed: build again
+        list_capacity_ = wanted;
+        continue;
+      }
+      list_ = NeighborList{list_near_end_.data(), list_far_begin_.data(), list_index_.data(), cap, near, far};
+      if (most * 5 < cap * 3) list_capacity_ = wanted;  // far too large: smaller from the next build on
+      return;
+    }
   }
 
   void predict(real dt) {
@@ -216,10 +237,22 @@ class Simulation {
     Exec::for_each(n_, PpeRowFill{v, p_, dt, row_ptr_.data(), col_.data(), val_.data(), diag_.data()});
   }
 
+  // Multigrid: its levels for this step's matrix (the others need no set-up).
+  void build_preconditioner() {
+    if (p_.preconditioner.kind != PRECOND_MULTIGRID) return;
+    Exec::for_each(n_, sim_detail::UnknownMask{kind_.data(), surface_.data(), tmp_u8_.data()});
+    mg_.setup(ppe_matrix(), n_, CellBox{grid_.nx, grid_.ny, grid_.nz}, cell_offset_.data(), key_.data(),
+              tmp_u8_.data());
+  }
+
   void solve_ppe() {
-    const CsrMatrix A{row_ptr_.data(), col_.data(), val_.data(), diag_.data()};
-    const SolveInfo s = pcg_.solve(A, rhs_.data(), pressure_.data(), n_, p_.solver_tolerance,
-                                   p_.solver_max_iterations, p_.preconditioner);
+    const CsrMatrix A = ppe_matrix();
+    const real tol = p_.solver_tolerance;
+    const int max_it = p_.solver_max_iterations;
+    const SolveInfo s =
+        p_.preconditioner.kind == PRECOND_MULTIGRID
+            ? pcg_.solve_with(A, rhs_.data(), pressure_.data(), n_, tol, max_it, [&](const real* r, real* z) { mg_.apply(r, z); })
+            : pcg_.solve(A, rhs_.data(), pressure_.data(), n_, tol, max_it, p_.preconditioner);
     info_.ppe_iterations = s.iterations;
     info_.ppe_residual = s.residual;
     info_.ppe_converged = s.converged;
@@ -345,6 +378,8 @@ class Simulation {
     return out;
   }
 
+  CsrMatrix ppe_matrix() const { return CsrMatrix{row_ptr_.data(), col_.data(), val_.data(), diag_.data()}; }
+
   NeighborView cells() const {
     return NeighborView{grid_, pos_.data(), key_.data(), cell_offset_.data(), cell_offset_.data() + 1, {}};
   }
@@ -366,10 +401,12 @@ class Simulation {
   vec<matrix_real> val_;
   vec<std::uint8_t> kind_, surface_, tmp_u8_;
   vec<int> id_, perm_, tmp_int_, row_count_, row_ptr_, col_, cell_offset_;
-  vec<int> list_begin_, list_near_end_, list_index_;
+  vec<int> list_near_end_, list_far_begin_, list_index_;
+  long list_capacity_ = 64;  // candidates per particle slot, adapted at each build
   NeighborList list_;
   vec<std::uint32_t> key_, key_sorted_;
   Pcg<Exec> pcg_;
+  Multigrid<Exec> mg_;
   StepInfo info_;
   long ppe_iterations_total_ = 0, binnings_ = 0;
   bool rebin_requested_ = true;

@@ -29,13 +29,15 @@ struct Grid {
 };
 
 // Candidate neighbours of each fluid and wall particle, found once per binning
-// (neighbor_list.hpp): list[begin[i], near_end[i]) holds those within
-// near_radius, list[near_end[i], begin[i + 1]) the rest within far_radius. Both
+// (neighbor_list.hpp). Particle i owns the slot [i * capacity, (i + 1) * capacity)
+// of `index`: from its front up to near_end[i] the candidates within
+// near_radius, from far_begin[i] to its back the rest within far_radius. Both
 // radii include the skin, so the lists stay complete until a re-binning.
 struct NeighborList {
-  const int* begin = nullptr;  // nullptr: no list, scan the cells
-  const int* near_end = nullptr;
+  const int* near_end = nullptr;  // nullptr: no list, scan the cells
+  const int* far_begin = nullptr;
   const int* index = nullptr;
+  long capacity = 0;
   real near_radius = 0, far_radius = 0;
 };
 
@@ -63,13 +65,17 @@ MPS_HD_INLINE void for_each_neighbor(const NeighborView& nv, int i, real re, F&&
   }
   const Vec3 xi = nv.pos[i];
   const real re2 = re * re;
-  const int kb = l.begin[i], ke = re <= l.near_radius ? l.near_end[i] : l.begin[i + 1];
-  for (int k = kb; k < ke; ++k) {
-    const int j = l.index[k];
-    const Vec3 d = nv.pos[j] - xi;
-    const real r2 = norm2(d);
-    if (r2 < re2) f(j, d, sqrt(r2));
-  }
+  const auto visit = [&](long kb, long ke) {
+    for (long k = kb; k < ke; ++k) {
+      const int j = l.index[k];
+      const Vec3 d = nv.pos[j] - xi;
+      const real r2 = norm2(d);
+      if (r2 < re2) f(j, d, sqrt(r2));
+    }
+  };
+  const long slot = long(i) * l.capacity;
+  visit(slot, l.near_end[i]);
+  if (re > l.near_radius) visit(l.far_begin[i], slot + l.capacity);
 }
 
 // The same by scanning the 3x3(x3) cells around i's binned cell.

@@ -1,6 +1,9 @@
 // Building the neighbour list of NeighborList (grid.hpp) from the binned cells:
 // one cell scan per particle, after which every stage loops over about
-// 4/3 pi (re + skin)^3 candidates instead of the 27 cells' (3 h)^3.
+// 4/3 pi (re + skin)^3 candidates instead of the 27 cells' (3 h)^3. Each
+// particle fills a slot of fixed capacity in the one scan; when a slot
+// overflows, the build is redone with a larger capacity (rare: the capacity
+// keeps a margin over the largest count seen).
 #pragma once
 #include "neighbors/grid.hpp"
 #include "particles/kinds.hpp"
@@ -9,39 +12,29 @@ namespace mps {
 
 MPS_HD_INLINE bool has_neighbor_list(std::uint8_t kind) { return kind == FLUID || kind == WALL; }
 
-// count[i] = number of candidates of i within far radius; near[i] those within near radius.
-struct NeighborListCount {
+// Fills i's slot: near candidates from the front, far ones from the back, each
+// in cell-scan order; count[i] = all candidates (> capacity: overflowed).
+struct NeighborListFill {
   NeighborView cells;  // without a list
   const std::uint8_t* kind;
   real near_radius, far_radius;
-  int* count;
-  int* near;
-  MPS_HD void operator()(int i) const {
-    int c = 0, m = 0;
-    if (has_neighbor_list(kind[i]))
-      for_each_cell_neighbor(cells, i, far_radius, [&](int, Vec3, real r) {
-        ++c;
-        if (r < near_radius) ++m;
-      });
-    count[i] = c;
-    near[i] = m;
-  }
-};
-
-// Fills the list, near candidates first, each part in cell-scan order.
-// On entry near_end[i] holds the near count; on exit the end of the near part.
-struct NeighborListFill {
-  NeighborView cells;
-  const std::uint8_t* kind;
-  real near_radius, far_radius;
-  const int* begin;
+  long capacity;
   int* near_end;
+  int* far_begin;
   int* index;
+  int* count;
   MPS_HD void operator()(int i) const {
-    int a = begin[i], b = begin[i] + near_end[i];
-    near_end[i] = b;
+    const long slot = long(i) * capacity;
+    long a = slot, b = slot + capacity;
+    int c = 0;
     if (has_neighbor_list(kind[i]))
-      for_each_cell_neighbor(cells, i, far_radius, [&](int j, Vec3, real r) { index[r < near_radius ? a++ : b++] = j; });
+      for_each_cell_neighbor(cells, i, far_radius, [&](int j, Vec3, real r) {
+        if (++c > capacity) return;
+        index[r < near_radius ? a++ : --b] = j;
+      });
+    near_end[i] = int(a);
+    far_begin[i] = int(b);
+    count[i] = c;
   }
 };
 

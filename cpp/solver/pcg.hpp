@@ -9,6 +9,8 @@
 //   POLYNOMIAL  `degree` Jacobi sweeps from z = r / diag, i.e. the truncated
 //               Neumann series sum_m (I - D^-1 A)^m D^-1 r (SPD for any degree,
 //               the Jacobi-scaled matrix having its spectrum in (0, 2))
+//   MULTIGRID   one V-cycle of the aggregation multigrid (multigrid.hpp),
+//               passed in as the `precondition` callable
 #pragma once
 #include "exec/hd.hpp"
 #include "solver/preconditioner.hpp"
@@ -139,8 +141,16 @@ class Pcg {
  public:
   using vec = typename Exec::template vector<real>;
 
+  // With one of the preconditioners above.
   SolveInfo solve(const CsrMatrix& A, const real* b, real* x, int n, real tol, int max_iter,
                   const PreconditionerChoice& pc = {}) {
+    return solve_with(A, b, x, n, tol, max_iter, [&](const real* r, real* z) { precondition(A, r, z, n, pc); });
+  }
+
+  // With z = M^-1 r given by precondition(r, z) (e.g. multigrid.hpp).
+  template <class Precondition>
+  SolveInfo solve_with(const CsrMatrix& A, const real* b, real* x, int n, real tol, int max_iter,
+                  Precondition&& precondition) {
     using namespace pcg_detail;
     if (int(r_.size()) < n) {
       r_.resize(n); z_.resize(n); p_.resize(n); q_.resize(n); t_.resize(n);
@@ -153,7 +163,7 @@ class Pcg {
       return info;
     }
     Exec::for_each(n, Residual{A, b, x, r});
-    precondition(A, r, z, n, pc);
+    precondition(r, z);
     Exec::for_each(n, Copy{z, p});
     Pair rz = Exec::reduce(n, Pair{0, 0}, DotRZ{r, z}, AddPair{});
     const real stop = tol * tol * bb;
@@ -161,7 +171,7 @@ class Pcg {
       Exec::for_each(n, SpMV{A, p, q});
       const real pq = Exec::reduce(n, real(0), Dot{p, q}, Add{});
       Exec::for_each(n, Update{p, q, rz.b / pq, x, r});
-      precondition(A, r, z, n, pc);
+      precondition(r, z);
       const Pair next = Exec::reduce(n, Pair{0, 0}, DotRZ{r, z}, AddPair{});
       Exec::for_each(n, Direction{z, next.b / rz.b, p});
       rz = next;

@@ -8,7 +8,7 @@ namespace mps {
 // discretisation error. Diagonal, vectors and reductions stay double.
 using matrix_real = float;
 
-enum Preconditioner : int { PRECOND_JACOBI = 0, PRECOND_BLOCK_SGS = 1, PRECOND_POLYNOMIAL = 2 };
+enum Preconditioner : int { PRECOND_JACOBI = 0, PRECOND_BLOCK_SGS = 1, PRECOND_POLYNOMIAL = 2, PRECOND_MULTIGRID = 3 };
 
 struct PreconditionerChoice {
   int kind = PRECOND_JACOBI;

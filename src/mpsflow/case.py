@@ -115,11 +115,12 @@ SCHEMA: dict[str, dict[str, Field]] = {
     "solver": {
         "tolerance": F("float", 1e-8, "Relative residual at which the pressure solve stops.", gt=0, le=0.1),
         "max_iterations": F("int", 2000, "Iteration limit of the pressure solve.", ge=1),
-        "preconditioner": F("str", "jacobi", "Preconditioner of the pressure solve: `jacobi` (diagonal), "
+        "preconditioner": F("str", "multigrid", "Preconditioner of the pressure solve: `jacobi` (diagonal), "
                             "`block_sgs` (symmetric Gauss-Seidel within blocks of cell-sorted particles), "
-                            "`polynomial` (Jacobi sweeps, a truncated Neumann series); "
+                            "`polynomial` (Jacobi sweeps, a truncated Neumann series), "
+                            "`multigrid` (one V-cycle of an aggregation multigrid on the grid cells); "
                             "docs/performance.md compares them.",
-                            choices=("jacobi", "block_sgs", "polynomial")),
+                            choices=("jacobi", "block_sgs", "polynomial", "multigrid")),
         "preconditioner_block": F("int", 512, "Rows per block of `block_sgs`.", ge=1),
         "preconditioner_degree": F("int", 2, "Jacobi sweeps of `polynomial`.", ge=1, le=10),
     },

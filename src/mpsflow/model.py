@@ -10,7 +10,7 @@ from . import _core
 from .geometry import ParticleSet, build, dummy_layers_needed
 
 GRADIENT_FORMS = {"symmetric": 0, "koshizuka": 1}
-PRECONDITIONERS = {"jacobi": 0, "block_sgs": 1, "polynomial": 2}  # cpp/solver/preconditioner.hpp
+PRECONDITIONERS = {"jacobi": 0, "block_sgs": 1, "polynomial": 2, "multigrid": 3}  # cpp/solver/preconditioner.hpp
 
 
 def vertical_axis(dim: int) -> int:

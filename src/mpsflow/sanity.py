@@ -24,7 +24,7 @@ from .geometry import dummy_layers_needed
 
 PARTICLE_BYTES = 232      # solver state per particle
 NEIGHBOUR_BYTES = 9.6     # PPE matrix entry (float value + int column, 20 % reserve) per Laplacian neighbour
-LIST_BYTES = 4.8          # neighbour-list entry (int, 20 % reserve) per candidate within re + skin
+LIST_BYTES = 6.5          # neighbour-list entry (int) per candidate within re + skin; slots hold 1.25x the largest count
 GENERATION_BYTES = 96     # numpy temporaries per lattice point while geometry.build runs
 MAX_STEPS = 10**8
 MIN_TOLERANCE = 1e-15     # a relative residual double precision can still reach

@@ -1,0 +1,399 @@
+// Aggregation multigrid for the PPE, used as the CG preconditioner (one V-cycle
+// per iteration). Jacobi-preconditioned CG needs O(1/l0) iterations because
+// information crosses the water one neighbour shell per iteration; the coarse
+// levels carry it across in a few (dambreak3d, l0 = 0.02 m: 17 instead of 130;
+// docs/performance.md).
+//
+//   level 0  the particle matrix (CSR, pcg.hpp);
+//   level 1  one aggregate per binned grid cell that holds an unknown: the
+//            particles are sorted by cell, so an aggregate is a contiguous row
+//            range. Its matrix is the Galerkin product P^T A P with
+//            piecewise-constant P: a 27-point (2D: 9-point) stencil on the cells;
+//   level k  2 x 2 x 2 blocks of level k-1's cells, again Galerkin, down to
+//            one cell.
+// Only cells with unknowns are stored (a free-surface flow leaves most of its
+// domain dry): each level keeps its active cells, their stencil values and the
+// compact indices of their stencil neighbours.
+//
+// Smoother: Jacobi, one sweep before and one after the coarse correction,
+// which is scaled by `scale` (piecewise-constant interpolation makes the
+// coarse correction too small; over-correcting it is the standard remedy for
+// plain aggregation). The coarsest level (one cell) gets a few sweeps. Each
+// part is a fixed linear map and the cycle is symmetric, so it is an SPD
+// preconditioner and CG stays CG. Rows that are not unknowns (identity rows of
+// surface, dummy and dry-wall particles) belong to no aggregate.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "exec/hd.hpp"
+#include "solver/pcg.hpp"
+
+namespace mps {
+
+// A level's cells as a box of nx * ny * nz, x fastest (as Grid::key).
+struct CellBox {
+  int nx, ny, nz;
+  MPS_HD_INLINE int cells() const { return nx * ny * nz; }
+  MPS_HD_INLINE int index(int x, int y, int z) const { return (z * ny + y) * nx + x; }
+  MPS_HD_INLINE void coords(int c, int& x, int& y, int& z) const {
+    x = c % nx;
+    y = (c / nx) % ny;
+    z = c / (nx * ny);
+  }
+  MPS_HD_INLINE bool contains(int x, int y, int z) const {
+    return x >= 0 && x < nx && y >= 0 && y < ny && z >= 0 && z < nz;
+  }
+  CellBox coarsened() const { return {(nx + 1) / 2, (ny + 1) / 2, nz > 1 ? (nz + 1) / 2 : 1}; }
+};
+
+namespace mg_detail {
+constexpr int STENCIL = 27, CENTRE = 13;
+MPS_HD_INLINE int slot(int dx, int dy, int dz) { return (dx + 1) + 3 * (dy + 1) + 9 * (dz + 1); }
+MPS_HD_INLINE int slot_dx(int m) { return m % 3 - 1; }
+MPS_HD_INLINE int slot_dy(int m) { return (m / 3) % 3 - 1; }
+MPS_HD_INLINE int slot_dz(int m) { return m / 9 - 1; }
+
+// f(x, y, z) for the (up to 8) cells of `fine` under coarse cell (cx, cy, cz).
+template <class F>
+MPS_HD_INLINE void for_each_child(const CellBox& fine, int cx, int cy, int cz, F&& f) {
+  for (int z = 2 * cz; z < 2 * cz + 2 && z < fine.nz; ++z)
+    for (int y = 2 * cy; y < 2 * cy + 2 && y < fine.ny; ++y)
+      for (int x = 2 * cx; x < 2 * cx + 2 && x < fine.nx; ++x) f(x, y, z);
+}
+
+// One level's stored cells: active[k] = box index of compact cell k,
+// index[c] = compact index of box cell c (-1: inactive); stencil rows of
+// STENCIL values `a` and neighbour compact indices `nb` (-1: none).
+struct LevelView {
+  CellBox box;
+  const int* active;
+  const int* index;
+  const real* a;
+  const int* nb;
+};
+
+// ---- which cells are active ----
+struct CellsWithUnknowns {
+  const int* cell_offset;  // rows of cell c: [cell_offset[c], cell_offset[c + 1])
+  const std::uint8_t* unknown;
+  int* flag;
+  MPS_HD void operator()(int c) const {
+    int f = 0;
+    for (int i = cell_offset[c]; i < cell_offset[c + 1] && !f; ++i) f = unknown[i];
+    flag[c] = f;
+  }
+};
+struct ParentsOfActive {
+  CellBox fine, coarse;
+  const int* fine_index;
+  int* flag;
+  MPS_HD void operator()(int c) const {
+    int cx, cy, cz, f = 0;
+    coarse.coords(c, cx, cy, cz);
+    for_each_child(fine, cx, cy, cz, [&](int x, int y, int z) { f |= fine_index[fine.index(x, y, z)] >= 0; });
+    flag[c] = f;
+  }
+};
+// From the flags and their exclusive scan: index[] and active[].
+struct CompactCells {
+  const int* flag;
+  const int* position;
+  int* index;
+  int* active;
+  MPS_HD void operator()(int c) const {
+    index[c] = flag[c] ? position[c] : -1;
+    if (flag[c]) active[position[c]] = c;
+  }
+};
+struct StencilNeighbors {
+  CellBox box;
+  const int* active;
+  const int* index;
+  int* nb;
+  MPS_HD void operator()(int k) const {
+    int x, y, z;
+    box.coords(active[k], x, y, z);
+    for (int m = 0; m < STENCIL; ++m) {
+      const int nx = x + slot_dx(m), ny = y + slot_dy(m), nz = z + slot_dz(m);
+      nb[STENCIL * k + m] = box.contains(nx, ny, nz) ? index[box.index(nx, ny, nz)] : -1;
+    }
+  }
+};
+
+// ---- Galerkin products ----
+// Level 1 row k: the particle matrix summed over the unknown rows of cell k and
+// the columns of each neighbouring cell.
+struct GalerkinFromParticles {
+  CsrMatrix A;
+  const int* cell_offset;
+  const std::uint32_t* key;
+  const std::uint8_t* unknown;
+  CellBox box;
+  const int* active;
+  real* a;
+  MPS_HD void operator()(int k) const {
+    real s[STENCIL];
+    for (int m = 0; m < STENCIL; ++m) s[m] = 0;
+    const int c = active[k];
+    int cx, cy, cz;
+    box.coords(c, cx, cy, cz);
+    for (int i = cell_offset[c]; i < cell_offset[c + 1]; ++i) {
+      if (!unknown[i]) continue;
+      s[CENTRE] += A.diag[i];
+      for (int e = A.row_ptr[i]; e < A.row_ptr[i + 1]; ++e) {
+        int jx, jy, jz;
+        box.coords(int(key[A.col[e]]), jx, jy, jz);
+        // Neighbours lie in adjacent cells (grid.hpp); the test only guards.
+        const int dx = jx - cx, dy = jy - cy, dz = jz - cz;
+        if (dx >= -1 && dx <= 1 && dy >= -1 && dy <= 1 && dz >= -1 && dz <= 1) s[slot(dx, dy, dz)] += A.val[e];
+      }
+    }
+    for (int m = 0; m < STENCIL; ++m) a[STENCIL * k + m] = s[m];
+  }
+};
+
+// Level l+1 row k: level l's stencils summed over the (up to 8) children.
+struct GalerkinCoarsen {
+  LevelView fine;
+  CellBox box;
+  const int* active;
+  real* a;
+  MPS_HD void operator()(int k) const {
+    real s[STENCIL];
+    for (int m = 0; m < STENCIL; ++m) s[m] = 0;
+    int cx, cy, cz;
+    box.coords(active[k], cx, cy, cz);
+    for_each_child(fine.box, cx, cy, cz, [&](int fx, int fy, int fz) {
+      const int f = fine.index[fine.box.index(fx, fy, fz)];
+      if (f < 0) return;
+      for (int m = 0; m < STENCIL; ++m) {
+        const real v = fine.a[STENCIL * f + m];
+        if (v == 0) continue;
+        // the neighbour's parent relative to this cell, in {-1, 0, 1}
+        const int px = ((fx + slot_dx(m) + 2) >> 1) - 1 - cx, py = ((fy + slot_dy(m) + 2) >> 1) - 1 - cy,
+                  pz = ((fz + slot_dz(m) + 2) >> 1) - 1 - cz;
+        s[slot(px, py, pz)] += v;
+      }
+    });
+    for (int m = 0; m < STENCIL; ++m) a[STENCIL * k + m] = s[m];
+  }
+};
+
+// ---- the cycle's operations on a stencil level ----
+// t = r - A z
+struct StencilResidual {
+  const real* a;
+  const int* nb;
+  const real *r, *z;
+  real* t;
+  MPS_HD void operator()(int k) const {
+    real s = r[k];
+    for (int m = 0; m < STENCIL; ++m) {
+      const int j = nb[STENCIL * k + m];
+      if (j >= 0) s -= a[STENCIL * k + m] * z[j];
+    }
+    t[k] = s;
+  }
+};
+// z = omega t / diag (start) or z += omega t / diag; diag = row sum of the
+// children's diagonals, positive in every active cell.
+struct StencilJacobi {
+  const real* a;
+  const real* t;
+  real omega;
+  bool start;
+  real* z;
+  MPS_HD void operator()(int k) const {
+    const real dz = omega * t[k] / a[STENCIL * k + CENTRE];
+    z[k] = start ? dz : z[k] + dz;
+  }
+};
+struct RestrictCells {
+  LevelView fine;
+  CellBox box;
+  const int* active;
+  const real* t;
+  real* rc;
+  MPS_HD void operator()(int k) const {
+    int cx, cy, cz;
+    box.coords(active[k], cx, cy, cz);
+    real s = 0;
+    for_each_child(fine.box, cx, cy, cz, [&](int x, int y, int z) {
+      const int f = fine.index[fine.box.index(x, y, z)];
+      if (f >= 0) s += t[f];
+    });
+    rc[k] = s;
+  }
+};
+struct ProlongCells {
+  LevelView fine;
+  CellBox box;
+  const int* index;  // of the coarse level
+  const real* zc;
+  real scale;
+  real* z;
+  MPS_HD void operator()(int k) const {
+    int x, y, zz;
+    fine.box.coords(fine.active[k], x, y, zz);
+    z[k] += scale * zc[index[box.index(x >> 1, y >> 1, zz >> 1)]];
+  }
+};
+
+// ---- the particle level ----
+struct ParticleJacobi {
+  const real* diag;
+  const real* t;
+  real omega;
+  bool start;
+  real* z;
+  MPS_HD void operator()(int i) const {
+    const real dz = omega * t[i] / diag[i];
+    z[i] = start ? dz : z[i] + dz;
+  }
+};
+struct RestrictFromParticles {
+  const int* cell_offset;
+  const std::uint8_t* unknown;
+  const int* active;
+  const real* t;
+  real* rc;
+  MPS_HD void operator()(int k) const {
+    const int c = active[k];
+    real s = 0;
+    for (int i = cell_offset[c]; i < cell_offset[c + 1]; ++i)
+      if (unknown[i]) s += t[i];
+    rc[k] = s;
+  }
+};
+struct ProlongToParticles {
+  const std::uint32_t* key;
+  const std::uint8_t* unknown;
+  const int* index;
+  const real* zc;
+  real scale;
+  real* z;
+  MPS_HD void operator()(int i) const {
+    if (unknown[i]) z[i] += scale * zc[index[key[i]]];
+  }
+};
+}  // namespace mg_detail
+
+template <class Exec>
+class Multigrid {
+  template <class T>
+  using vec = typename Exec::template vector<T>;
+
+ public:
+  // Jacobi damping, coarse-correction scale, sweeps on the one-cell level
+  // (tuned on dambreak3d and the tanks; docs/performance.md).
+  static constexpr real OMEGA = 1.0, SCALE = 1.5;
+  static constexpr int COARSEST_SWEEPS = 4;
+
+  // Build the levels for matrix A (n rows, binned in `box`'s cells).
+  void setup(const CsrMatrix& A, int n, CellBox box, const int* cell_offset, const std::uint32_t* key,
+             const std::uint8_t* unknown) {
+    using namespace mg_detail;
+    A_ = A;
+    n_ = n;
+    cell_offset_ = cell_offset;
+    key_ = key;
+    unknown_ = unknown;
+    if (int(t0_.size()) < n) t0_.resize(n);
+    int depth = 0;
+    for (CellBox b = box;; b = b.coarsened()) {
+      if (int(levels_.size()) <= depth) levels_.emplace_back();
+      Level& L = levels_[depth];
+      L.box = b;
+      if (int(L.flag.size()) < b.cells()) {
+        L.flag.resize(b.cells()); L.position.resize(b.cells() + 1); L.index.resize(b.cells());
+      }
+      if (depth == 0)
+        Exec::for_each(b.cells(), CellsWithUnknowns{cell_offset, unknown, L.flag.data()});
+      else
+        Exec::for_each(b.cells(), ParentsOfActive{levels_[depth - 1].box, b, levels_[depth - 1].index.data(),
+                                                  L.flag.data()});
+      Exec::exclusive_scan(L.flag.data(), L.position.data(), b.cells());
+      Exec::download(L.position, &L.m, 1, b.cells());
+      if (int(L.active.size()) < L.m) {
+        const std::size_t cap = std::size_t(L.m * 1.3) + 16;
+        L.active.resize(cap); L.a.resize(STENCIL * cap); L.nb.resize(STENCIL * cap);
+        L.r.resize(cap); L.z.resize(cap); L.t.resize(cap);
+      }
+      Exec::for_each(b.cells(), CompactCells{L.flag.data(), L.position.data(), L.index.data(), L.active.data()});
+      Exec::for_each(L.m, StencilNeighbors{b, L.active.data(), L.index.data(), L.nb.data()});
+      if (depth == 0)
+        Exec::for_each(L.m, GalerkinFromParticles{A, cell_offset, key, unknown, b, L.active.data(), L.a.data()});
+      else
+        Exec::for_each(L.m, GalerkinCoarsen{view(depth - 1), b, L.active.data(), L.a.data()});
+      ++depth;
+      if (L.m <= 1 || b.cells() == 1) break;
+    }
+    depth_ = depth;
+  }
+
+  // Levels including the particle level.
+  int levels() const { return depth_ + 1; }
+
+  // z = M^-1 r, one V-cycle.
+  void apply(const real* r, real* z) {
+    using namespace mg_detail;
+    real* t = t0_.data();
+    Level& L = levels_[0];
+    Exec::for_each(n_, ParticleJacobi{A_.diag, r, OMEGA, true, z});
+    if (L.m > 0) {
+      Exec::for_each(n_, pcg_detail::Residual{A_, r, z, t});
+      Exec::for_each(L.m, RestrictFromParticles{cell_offset_, unknown_, L.active.data(), t, L.r.data()});
+      cycle(0);
+      Exec::for_each(n_, ProlongToParticles{key_, unknown_, L.index.data(), L.z.data(), SCALE, z});
+    }
+    Exec::for_each(n_, pcg_detail::Residual{A_, r, z, t});
+    Exec::for_each(n_, ParticleJacobi{A_.diag, t, OMEGA, false, z});
+  }
+
+ private:
+  struct Level {
+    CellBox box{1, 1, 1};
+    int m = 0;  // active cells
+    vec<int> flag, position, index, active, nb;
+    vec<real> a, r, z, t;
+  };
+
+  mg_detail::LevelView view(int l) const {
+    const Level& L = levels_[l];
+    return {L.box, L.active.data(), L.index.data(), L.a.data(), L.nb.data()};
+  }
+
+  void sweep(Level& L) {
+    using namespace mg_detail;
+    Exec::for_each(L.m, StencilResidual{L.a.data(), L.nb.data(), L.r.data(), L.z.data(), L.t.data()});
+    Exec::for_each(L.m, StencilJacobi{L.a.data(), L.t.data(), OMEGA, false, L.z.data()});
+  }
+
+  // Level l's correction z from its right-hand side r (z starts at 0).
+  void cycle(int l) {
+    using namespace mg_detail;
+    Level& L = levels_[l];
+    Exec::for_each(L.m, StencilJacobi{L.a.data(), L.r.data(), OMEGA, true, L.z.data()});
+    if (l + 1 == depth_) {
+      for (int k = 1; k < COARSEST_SWEEPS; ++k) sweep(L);
+      return;
+    }
+    Level& C = levels_[l + 1];
+    Exec::for_each(L.m, StencilResidual{L.a.data(), L.nb.data(), L.r.data(), L.z.data(), L.t.data()});
+    Exec::for_each(C.m, RestrictCells{view(l), C.box, C.active.data(), L.t.data(), C.r.data()});
+    cycle(l + 1);
+    Exec::for_each(L.m, ProlongCells{view(l), C.box, C.index.data(), C.z.data(), SCALE, L.z.data()});
+    sweep(L);
+  }
+
+  CsrMatrix A_{};
+  int n_ = 0, depth_ = 0;
+  const int* cell_offset_ = nullptr;
+  const std::uint32_t* key_ = nullptr;
+  const std::uint8_t* unknown_ = nullptr;
+  vec<real> t0_;
+  std::vector<Level> levels_;
+};
+
+}  // namespace mps
