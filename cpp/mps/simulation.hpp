@@ -120,7 +120,7 @@ class Simulation {
     tmp_u8_.resize(n_);
     key_.resize(n_); key_sorted_.resize(n_);
     perm_.resize(n_); tmp_int_.resize(n_); row_count_.resize(n_); row_ptr_.resize(n_ + 1);
-    list_near_end_.resize(n_); list_far_begin_.resize(n_);
+    for (auto* v : {&list_near_end_, &list_far_begin_, &exact_near_end_, &exact_far_begin_}) v->resize(n_);
     cell_offset_.resize(std::size_t(grid_.num_cells()) + 2);
     bin();
     number_density();  // so that the initial state has n and the surface flag
@@ -133,7 +133,7 @@ class Simulation {
     stage("neighbor_search", [&] { refresh_neighbors(); });
     stage("viscosity_gravity", [&] { predict(dt); });
     stage("collision", [&] { collide(dt); });
-    stage("neighbor_search", [&] { refresh_neighbors(); });
+    stage("neighbor_search", [&] { refresh_neighbors(); exact_neighbors(); });
     stage("number_density", [&] { number_density(); });
     stage("free_surface", [&] { free_surface(); });
     stage("ppe_assembly", [&] { assemble_ppe(dt); });
@@ -152,6 +152,19 @@ class Simulation {
   // past that, or when asked (request_rebin), the particles are binned again.
   void refresh_neighbors() {
     if (rebin_requested_ || moved_beyond_half_skin()) bin();
+    list_ = candidates_;
+  }
+
+  // The neighbours within r_e themselves, for the stages between the collision
+  // and the correction (positions fixed): they then loop over about 1/1.5 of
+  // the candidates, and every distance test passes (no mispredicted branches).
+  void exact_neighbors() {
+    const real near = p_.re_n, far = std::fmax(p_.re_n, p_.re_lap);
+    const long cap = candidates_.capacity;
+    if (exact_index_.size() < std::size_t(n_) * cap) exact_index_.resize(std::size_t(n_) * cap);
+    Exec::for_each(n_, NeighborListFilter{neighbors(), near, far, cap, exact_near_end_.data(), exact_far_begin_.data(),
+                                          exact_index_.data()});
+    list_ = NeighborList{exact_near_end_.data(), exact_far_begin_.data(), exact_index_.data(), cap, near, far};
   }
 
   bool moved_beyond_half_skin() {
@@ -196,7 +209,7 @@ class Simulation {
         list_capacity_ = wanted;
         continue;
       }
-      list_ = NeighborList{list_near_end_.data(), list_far_begin_.data(), list_index_.data(), cap, near, far};
+      candidates_ = list_ = NeighborList{list_near_end_.data(), list_far_begin_.data(), list_index_.data(), cap, near, far};
       if (most * 5 < cap * 3) list_capacity_ = wanted;  // far too large: smaller from the next build on
       return;
     }
@@ -403,7 +416,8 @@ class Simulation {
   vec<int> id_, perm_, tmp_int_, row_count_, row_ptr_, col_, cell_offset_;
   vec<int> list_near_end_, list_far_begin_, list_index_;
   long list_capacity_ = 64;  // candidates per particle slot, adapted at each build
-  NeighborList list_;
+  vec<int> exact_near_end_, exact_far_begin_, exact_index_;
+  NeighborList candidates_, list_;  // list_: the one the stages use (candidates_ or the exact one)
   vec<std::uint32_t> key_, key_sorted_;
   Pcg<Exec> pcg_;
   Multigrid<Exec> mg_;

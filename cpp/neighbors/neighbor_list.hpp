@@ -38,4 +38,22 @@ struct NeighborListFill {
   }
 };
 
+// The same slot layout from a list of candidates, keeping those now within the
+// radii (the exact neighbours, for stages at fixed positions).
+struct NeighborListFilter {
+  NeighborView candidates;
+  real near_radius, far_radius;
+  long capacity;
+  int* near_end;
+  int* far_begin;
+  int* index;
+  MPS_HD void operator()(int i) const {
+    const long slot = long(i) * capacity;
+    long a = slot, b = slot + capacity;
+    for_each_neighbor(candidates, i, far_radius, [&](int j, Vec3, real r) { index[r < near_radius ? a++ : --b] = j; });
+    near_end[i] = int(a);
+    far_begin[i] = int(b);
+  }
+};
+
 }  // namespace mps
