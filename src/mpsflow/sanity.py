@@ -24,7 +24,8 @@ from .geometry import dummy_layers_needed
 
 PARTICLE_BYTES = 232      # solver state per particle
 NEIGHBOUR_BYTES = 9.6     # PPE matrix entry (float value + int column, 20 % reserve) per Laplacian neighbour
-LIST_BYTES = 6.5          # neighbour-list entry (int) per candidate within re + skin; slots hold 1.25x the largest count
+LIST_BYTES = 13.0         # per particle and candidate within re + skin: two int slot arrays (candidates, exact
+                          # neighbours), each 1.25x the largest count (about 1.3x the mean), for every particle
 GENERATION_BYTES = 96     # numpy temporaries per lattice point while geometry.build runs
 MAX_STEPS = 10**8
 MIN_TOLERANCE = 1e-15     # a relative residual double precision can still reach
@@ -108,7 +109,7 @@ def estimate(raw: dict) -> dict:
     r = max(m["re_number_density"], m["re_laplacian"])
     ball = (lambda q: math.pi * q * q - 1) if dim == 2 else (lambda q: 4 / 3 * math.pi * q**3 - 1)
     neighbours, candidates = ball(m["re_laplacian"]), ball(r + m["neighbor_skin"])
-    solver = (count * (PARTICLE_BYTES + 64 + neighbours * NEIGHBOUR_BYTES) + (fluid + wall) * candidates * LIST_BYTES
+    solver = (count * (PARTICLE_BYTES + 64 + neighbours * NEIGHBOUR_BYTES) + count * candidates * LIST_BYTES
               + cells * 4 * (2 + (os.cpu_count() or 1)))
     memory = max(solver, GENERATION_BYTES * (biggest_solid + fluid))
     # output: snapshots (uncompressed VTU) and the probe/gauge CSV rows
