@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "exec/elementwise.hpp"
 #include "mps/lattice.hpp"
 #include "mps/operators.hpp"
 #include "mps/sampling.hpp"
@@ -44,9 +45,6 @@ struct InitialState {
 
 // Reductions of the simulation (at namespace scope: kernels cannot take private types).
 namespace sim_detail {
-struct Max {
-  MPS_HD real operator()(real a, real b) const { return a > b ? a : b; }
-};
 // Squared displacement since binning; a removed particle counts as infinite
 // (it must leave the arrays before its stale key is used again).
 struct Displacement2 {
@@ -69,9 +67,6 @@ struct FluidSpeed2 {
     const real s = norm2(vel[i]);
     return kind[i] == FLUID ? (s == s ? s : real(INFINITY)) : real(0);  // NaN counts as infinite
   }
-};
-struct MaxInt {
-  MPS_HD int operator()(int a, int b) const { return a > b ? a : b; }
 };
 struct Count {
   const int* c;
@@ -118,6 +113,7 @@ class Simulation {
     for (auto* v : {&vel_star_, &tmp_vec_, &pos_binned_}) v->resize(n_);
     surface_.resize(n_);
     tmp_u8_.resize(n_);
+    unknown_.resize(n_);
     key_.resize(n_); key_sorted_.resize(n_);
     perm_.resize(n_); tmp_int_.resize(n_); row_count_.resize(n_); row_ptr_.resize(n_ + 1);
     for (auto* v : {&list_near_end_, &list_far_begin_, &exact_near_end_, &exact_far_begin_}) v->resize(n_);
@@ -169,7 +165,7 @@ class Simulation {
 
   bool moved_beyond_half_skin() {
     const real d2 = Exec::reduce(n_, real(0), sim_detail::Displacement2{kind_.data(), pos_.data(), pos_binned_.data()},
-                                 sim_detail::Max{});
+                                 Max{});
     return 4 * d2 > p_.skin * p_.skin;
   }
 
@@ -203,7 +199,7 @@ class Simulation {
       if (list_index_.size() < std::size_t(n_) * cap) list_index_.resize(std::size_t(n_) * cap);
       Exec::for_each(n_, NeighborListFill{cells(), kind_.data(), near, far, cap, list_near_end_.data(),
                                           list_far_begin_.data(), list_index_.data(), row_count_.data()});
-      const int most = Exec::reduce(n_, 0, sim_detail::Count{row_count_.data()}, sim_detail::MaxInt{});
+      const int most = Exec::reduce(n_, 0, sim_detail::Count{row_count_.data()}, Max{});
       const long wanted = long(most * 1.25) + 8;  // a margin over the largest count
       if (most > cap) {  // overflowed: build again
         list_capacity_ = wanted;
@@ -253,9 +249,9 @@ class Simulation {
   // Multigrid: its levels for this step's matrix (the others need no set-up).
   void build_preconditioner() {
     if (p_.preconditioner.kind != PRECOND_MULTIGRID) return;
-    Exec::for_each(n_, sim_detail::UnknownMask{kind_.data(), surface_.data(), tmp_u8_.data()});
+    Exec::for_each(n_, sim_detail::UnknownMask{kind_.data(), surface_.data(), unknown_.data()});
     mg_.setup(ppe_matrix(), n_, CellBox{grid_.nx, grid_.ny, grid_.nz}, cell_offset_.data(), key_.data(),
-              tmp_u8_.data());
+              unknown_.data());
   }
 
   void solve_ppe() {
@@ -331,7 +327,7 @@ class Simulation {
     return {cnt.n ? cnt.lo : 0, cnt.hi, cnt.n ? double(cnt.sum) / cnt.n : 0.0};
   }
 
-  real max_fluid_speed() { return std::sqrt(Exec::reduce(n_, real(0), sim_detail::FluidSpeed2{kind_.data(), vel_.data()}, sim_detail::Max{})); }
+  real max_fluid_speed() { return std::sqrt(Exec::reduce(n_, real(0), sim_detail::FluidSpeed2{kind_.data(), vel_.data()}, Max{})); }
 
   const StepInfo& info() const { return info_; }
   const Params& params() const { return p_; }
@@ -412,7 +408,7 @@ class Simulation {
   vec<Vec3> pos_, vel_, vel_star_, tmp_vec_, pos_binned_;
   vec<real> pressure_, pnd_, rhs_, diag_, tmp_real_;
   vec<matrix_real> val_;
-  vec<std::uint8_t> kind_, surface_, tmp_u8_;
+  vec<std::uint8_t> kind_, surface_, tmp_u8_, unknown_;  // unknown_: rows the multigrid aggregates
   vec<int> id_, perm_, tmp_int_, row_count_, row_ptr_, col_, cell_offset_;
   vec<int> list_near_end_, list_far_begin_, list_index_;
   long list_capacity_ = 64;  // candidates per particle slot, adapted at each build

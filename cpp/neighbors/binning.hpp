@@ -38,11 +38,4 @@ struct Gather {
   MPS_HD void operator()(int i) const { dst[i] = src[perm[i]]; }
 };
 
-template <class T>
-struct CopyArray {
-  const T* src;
-  T* dst;
-  MPS_HD void operator()(int i) const { dst[i] = src[i]; }
-};
-
 }  // namespace mps

@@ -12,6 +12,17 @@ namespace mps {
 
 MPS_HD_INLINE bool has_neighbor_list(std::uint8_t kind) { return kind == FLUID || kind == WALL; }
 
+// Fills particle i's slot: visit(put) calls put(j, r) for each neighbour to
+// keep; near ones (r < near_radius) go to the front, far ones to the back.
+template <class Visit>
+MPS_HD_INLINE void fill_slot(int i, long capacity, real near_radius, int* near_end, int* far_begin, int* index,
+                             Visit&& visit) {
+  long a = long(i) * capacity, b = a + capacity;
+  visit([&](int j, real r) { index[r < near_radius ? a++ : --b] = j; });
+  near_end[i] = int(a);
+  far_begin[i] = int(b);
+}
+
 // Fills i's slot: near candidates from the front, far ones from the back, each
 // in cell-scan order; count[i] = all candidates (> capacity: overflowed).
 struct NeighborListFill {
@@ -24,16 +35,13 @@ struct NeighborListFill {
   int* index;
   int* count;
   MPS_HD void operator()(int i) const {
-    const long slot = long(i) * capacity;
-    long a = slot, b = slot + capacity;
     int c = 0;
-    if (has_neighbor_list(kind[i]))
-      for_each_cell_neighbor(cells, i, far_radius, [&](int j, Vec3, real r) {
-        if (++c > capacity) return;
-        index[r < near_radius ? a++ : --b] = j;
-      });
-    near_end[i] = int(a);
-    far_begin[i] = int(b);
+    fill_slot(i, capacity, near_radius, near_end, far_begin, index, [&](auto&& put) {
+      if (has_neighbor_list(kind[i]))
+        for_each_cell_neighbor(cells, i, far_radius, [&](int j, Vec3, real r) {
+          if (++c <= capacity) put(j, r);
+        });
+    });
     count[i] = c;
   }
 };
@@ -48,11 +56,9 @@ struct NeighborListFilter {
   int* far_begin;
   int* index;
   MPS_HD void operator()(int i) const {
-    const long slot = long(i) * capacity;
-    long a = slot, b = slot + capacity;
-    for_each_neighbor(candidates, i, far_radius, [&](int j, Vec3, real r) { index[r < near_radius ? a++ : --b] = j; });
-    near_end[i] = int(a);
-    far_begin[i] = int(b);
+    fill_slot(i, capacity, near_radius, near_end, far_begin, index, [&](auto&& put) {
+      for_each_neighbor(candidates, i, far_radius, [&](int j, Vec3, real r) { put(j, r); });
+    });
   }
 };
 

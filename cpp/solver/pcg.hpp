@@ -12,6 +12,7 @@
 //   MULTIGRID   one V-cycle of the aggregation multigrid (multigrid.hpp),
 //               passed in as the `precondition` callable
 #pragma once
+#include "exec/elementwise.hpp"
 #include "exec/hd.hpp"
 #include "solver/preconditioner.hpp"
 
@@ -60,11 +61,6 @@ struct Residual {
   const real* x;
   real* r;
   MPS_HD void operator()(int i) const { r[i] = b[i] - row_product(A, i, x); }
-};
-struct Copy {
-  const real* src;
-  real* dst;
-  MPS_HD void operator()(int i) const { dst[i] = src[i]; }
 };
 struct JacobiApply {
   const real* diag;
@@ -164,7 +160,7 @@ class Pcg {
     }
     Exec::for_each(n, Residual{A, b, x, r});
     precondition(r, z);
-    Exec::for_each(n, Copy{z, p});
+    Exec::for_each(n, CopyArray<real>{z, p});
     Pair rz = Exec::reduce(n, Pair{0, 0}, DotRZ{r, z}, AddPair{});
     const real stop = tol * tol * bb;
     while (rz.a > stop && info.iterations < max_iter) {
