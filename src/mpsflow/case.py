@@ -114,14 +114,14 @@ SCHEMA: dict[str, dict[str, Field]] = {
     },
     "solver": {
         "tolerance": F("float", 1e-8, "Relative residual at which the pressure solve stops.", gt=0, le=0.1),
-        "max_iterations": F("int", 2000, "Iteration limit of the pressure solve.", ge=1),
+        "max_iterations": F("int", 2000, "Iteration limit of the pressure solve.", ge=1, le=1_000_000),
         "preconditioner": F("str", "multigrid", "Preconditioner of the pressure solve: `jacobi` (diagonal), "
                             "`block_sgs` (symmetric Gauss-Seidel within blocks of cell-sorted particles), "
                             "`polynomial` (Jacobi sweeps, a truncated Neumann series), "
-                            "`multigrid` (one V-cycle of an aggregation multigrid on the grid cells); "
+                            "`multigrid` (one W-cycle of an aggregation multigrid on the grid cells); "
                             "docs/performance.md compares them.",
                             choices=("jacobi", "block_sgs", "polynomial", "multigrid")),
-        "preconditioner_block": F("int", 512, "Rows per block of `block_sgs`.", ge=1),
+        "preconditioner_block": F("int", 512, "Rows per block of `block_sgs`.", ge=1, le=1_000_000),
         "preconditioner_degree": F("int", 2, "Jacobi sweeps of `polynomial`.", ge=1, le=10),
     },
     "domain": {
@@ -213,7 +213,7 @@ def _fmt(v: Any) -> str:
 
 
 def _g(x: float) -> str:
-    return f"{x:g}"
+    return str(x) if isinstance(x, int) else f"{x:g}"
 
 
 def _range_text(f: Field) -> str:
