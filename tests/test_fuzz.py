@@ -350,7 +350,8 @@ def test_output_interval_shorter_than_dt():
 def test_too_many_steps_and_unreachable_tolerance():
     _refused(_case(time__end=1e6, time__dt=1e-3), "time.dt")
     _refused(_case(solver__tolerance=1e-300), "solver.tolerance")
-    _refused(_case(solver__max_iterations=2**40), "solver.max_iterations")
+    with pytest.raises(CaseError, match=r"tank.toml: solver.max_iterations: expected an integer in \[1, 1000000\]"):
+        _case(solver__max_iterations=2**40)  # bounded in the schema: refused on loading
 
 
 def test_output_size_against_free_disk(tmp_path, monkeypatch):

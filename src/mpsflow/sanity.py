@@ -29,7 +29,6 @@ LIST_BYTES = 13.0         # per particle and candidate within re + skin: two int
 GENERATION_BYTES = 96     # numpy temporaries per lattice point while geometry.build runs
 MAX_STEPS = 10**8
 MIN_TOLERANCE = 1e-15     # a relative residual double precision can still reach
-INT_MAX = 2**31 - 1       # C int in the core
 CORE_MAX_CELLS = 2.0e9    # the core refuses larger neighbour grids
 SNAPSHOT_FIELD_BYTES = {"velocity": 32, "pressure": 8, "number_density": 8, "kind": 4, "surface": 4, "id": 4}
 _TINY = 1e-6              # in units of l0, as in geometry.py
@@ -148,7 +147,7 @@ def check_case(case, out_dir=None) -> dict:
     def fail(key, msg):
         raise CaseError(f"{src}: {key}: {msg}")
 
-    # ---- time stepping and the integers that reach the core
+    # ---- time stepping (the integer keys that reach the core are bounded in the schema)
     if t["end"] / t["dt"] > MAX_STEPS:
         fail("time.dt", f"dt = {t['dt']!r} needs {t['end'] / t['dt']:.3g} steps to end = {t['end']!r}; "
              f"allowed at most {MAX_STEPS:.0e} steps (dt >= {t['end'] / MAX_STEPS:g})")
@@ -158,8 +157,6 @@ def check_case(case, out_dir=None) -> dict:
             default = " (the default, end / 20)" if key == "time.output_interval" and v == t["end"] / 20 else ""
             fail(key, f"{v!r}{default} is shorter than time.dt = {t['dt']!r}; allowed: >= dt (or {unused})")
     sv = raw["solver"]
-    if sv["max_iterations"] > INT_MAX:
-        fail("solver.max_iterations", f"{sv['max_iterations']} is too large; allowed: <= {INT_MAX}")
     if sv["tolerance"] < MIN_TOLERANCE:
         fail("solver.tolerance", f"{sv['tolerance']!r} cannot be reached in double precision "
              f"(the solve would always run max_iterations); allowed: >= {MIN_TOLERANCE:g}")
