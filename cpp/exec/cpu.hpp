@@ -28,7 +28,7 @@ struct Cpu {
 
   template <class F>
   static void for_each(int n, const F& f) {
-#pragma omp parallel for schedule(static) if (n >= MIN_PARALLEL)
+#pragma omp parallel for schedule(dynamic, 512) if (n >= MIN_PARALLEL)
     for (int i = 0; i < n; ++i) f(i);
   }
 

@@ -1,4 +1,4 @@
-// Aggregation multigrid for the PPE, used as the CG preconditioner (one V-cycle
+// Aggregation multigrid for the PPE, used as the CG preconditioner (one W-cycle
 // per iteration). Jacobi-preconditioned CG needs O(1/l0) iterations because
 // information crosses the water one neighbour shell per iteration; the coarse
 // levels carry it across in a few (dambreak3d, l0 = 0.02 m: 17 instead of 130;
@@ -19,7 +19,10 @@
 // which is scaled by `scale` (piecewise-constant interpolation makes the
 // coarse correction too small; over-correcting it is the standard remedy for
 // plain aggregation). The coarsest level (one cell) gets a few sweeps. Each
-// part is a fixed linear map and the cycle is symmetric, so it is an SPD
+// coarse correction is two cycles of the level below (a W-cycle): the coarse
+// levels are small, and solving them better saves particle-level passes
+// (dambreak3d at t = 0.3 s: 13 CG iterations instead of 20 with a V-cycle).
+// Each part is a fixed linear map and the cycle is symmetric, so it is an SPD
 // preconditioner and CG stays CG. Rows that are not unknowns (identity rows of
 // surface, dummy and dry-wall particles) belong to no aggregate.
 #pragma once
@@ -209,6 +212,13 @@ struct StencilJacobi {
     z[k] = start ? dz : z[k] + dz;
   }
 };
+// sum = x (start) or sum += x.
+struct AddTo {
+  const real* x;
+  bool start;
+  real* sum;
+  MPS_HD void operator()(int k) const { sum[k] = start ? x[k] : sum[k] + x[k]; }
+};
 struct RestrictCells {
   LevelView fine;
   CellBox box;
@@ -285,10 +295,11 @@ class Multigrid {
   using vec = typename Exec::template vector<T>;
 
  public:
-  // Jacobi damping, coarse-correction scale, sweeps on the one-cell level
-  // (tuned on dambreak3d and the tanks; docs/performance.md).
+  // Jacobi damping, coarse-correction scale, sweeps on the one-cell level,
+  // cycles per coarse correction (2: a W-cycle) (tuned on dambreak3d and the
+  // tanks; docs/performance.md).
   static constexpr real OMEGA = 1.0, SCALE = 1.5;
-  static constexpr int COARSEST_SWEEPS = 4;
+  static constexpr int COARSEST_SWEEPS = 4, GAMMA = 2;
 
   // Build the levels for matrix A (n rows, binned in `box`'s cells).
   void setup(const CsrMatrix& A, int n, CellBox box, const int* cell_offset, const std::uint32_t* key,
@@ -335,7 +346,7 @@ class Multigrid {
   // Levels including the particle level.
   int levels() const { return depth_ + 1; }
 
-  // z = M^-1 r, one V-cycle.
+  // z = M^-1 r: one W-cycle.
   void apply(const real* r, real* z) {
     using namespace mg_detail;
     real* t = t0_.data();
@@ -344,7 +355,7 @@ class Multigrid {
     if (L.m > 0) {
       Exec::for_each(n_, pcg_detail::Residual{A_, r, z, t});
       Exec::for_each(L.m, RestrictFromParticles{cell_offset_, unknown_, L.active.data(), t, L.r.data()});
-      cycle(0);
+      correct_level(0);
       Exec::for_each(n_, ProlongToParticles{key_, unknown_, L.index.data(), L.z.data(), SCALE, z});
     }
     Exec::for_each(n_, pcg_detail::Residual{A_, r, z, t});
@@ -356,7 +367,7 @@ class Multigrid {
     CellBox box{1, 1, 1};
     int m = 0;  // active cells
     vec<int> flag, position, index, active, nb;
-    vec<real> a, r, z, t;
+    vec<real> a, r, z, t, r0, sum;
   };
 
   mg_detail::LevelView view(int l) const {
@@ -370,7 +381,26 @@ class Multigrid {
     Exec::for_each(L.m, StencilJacobi{L.a.data(), L.t.data(), OMEGA, false, L.z.data()});
   }
 
-  // Level l's correction z from its right-hand side r (z starts at 0).
+  // Level l's correction z from its right-hand side r: GAMMA cycles, each on
+  // the residual the previous ones left (a symmetric stationary iteration, so
+  // the preconditioner stays SPD).
+  void correct_level(int l) {
+    using namespace mg_detail;
+    Level& L = levels_[l];
+    if (int(L.r0.size()) < L.m) {
+      L.r0.resize(L.r.size()); L.sum.resize(L.r.size());
+    }
+    Exec::for_each(L.m, CopyArray<real>{L.r.data(), L.r0.data()});
+    for (int k = 0; k < GAMMA; ++k) {
+      cycle(l);
+      Exec::for_each(L.m, AddTo{L.z.data(), k == 0, L.sum.data()});
+      if (k + 1 < GAMMA)
+        Exec::for_each(L.m, StencilResidual{L.a.data(), L.nb.data(), L.r0.data(), L.sum.data(), L.r.data()});
+    }
+    Exec::for_each(L.m, CopyArray<real>{L.sum.data(), L.z.data()});
+  }
+
+  // One cycle on level l: z from r (z starts at 0).
   void cycle(int l) {
     using namespace mg_detail;
     Level& L = levels_[l];
@@ -382,7 +412,7 @@ class Multigrid {
     Level& C = levels_[l + 1];
     Exec::for_each(L.m, StencilResidual{L.a.data(), L.nb.data(), L.r.data(), L.z.data(), L.t.data()});
     Exec::for_each(C.m, RestrictCells{view(l), C.box, C.active.data(), L.t.data(), C.r.data()});
-    cycle(l + 1);
+    correct_level(l + 1);
     Exec::for_each(L.m, ProlongCells{view(l), C.box, C.index.data(), C.z.data(), SCALE, L.z.data()});
     sweep(L);
   }

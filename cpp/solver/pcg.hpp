@@ -9,7 +9,7 @@
 //   POLYNOMIAL  `degree` Jacobi sweeps from z = r / diag, i.e. the truncated
 //               Neumann series sum_m (I - D^-1 A)^m D^-1 r (SPD for any degree,
 //               the Jacobi-scaled matrix having its spectrum in (0, 2))
-//   MULTIGRID   one V-cycle of the aggregation multigrid (multigrid.hpp),
+//   MULTIGRID   one W-cycle of the aggregation multigrid (multigrid.hpp),
 //               passed in as the `precondition` callable
 #pragma once
 #include "exec/elementwise.hpp"
