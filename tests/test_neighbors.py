@@ -1,4 +1,5 @@
-"""Neighbour search: counts on a lattice, a degenerate grid, particles leaving the domain."""
+"""Neighbour search: counts on a lattice and on a disordered block, a degenerate grid, particles
+leaving the domain."""
 import numpy as np
 import pytest
 
@@ -21,6 +22,31 @@ def test_lattice_neighbour_counts(dim, expected):
     model, s = solver_for(f"[[fluid_block]]\nmin = [{', '.join(['0.0'] * dim)}]\nmax = [{hi}]\n", dim)
     lo, mean, hi_ = s.neighbor_stats(model.params.re_n)
     assert hi_ == expected and 0 < lo < expected and lo <= mean <= hi_
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("grid", ["compact", "over 2000 cells across"])
+def test_neighbour_list_is_complete_on_a_disordered_block(dim, grid):
+    """The neighbour counts within the list's radius (r_e + skin) of a jittered
+    block equal a brute-force count: with the CPU's single-precision cell scan (compact grid) and with
+    the double-precision one (a grid too wide for float positions)."""
+    from scipy.spatial import cKDTree
+    n = 10 if dim == 2 else 6
+    hi = ", ".join([str(n * 0.01)] * dim)
+    body = f"[[fluid_block]]\nmin = [{', '.join(['0.0'] * dim)}]\nmax = [{hi}]\n"
+    if grid != "compact":  # 60 m / (2.4 l0) = 2,500 cells along x
+        body += (f"[domain]\nmin = [{', '.join(['-0.1'] * dim)}]\n"
+                 f"max = [{', '.join(['60.0'] + ['0.2'] * (dim - 1))}]\n")
+    model = build_model(loads_case(case_text(body, dim)).raw)
+    k = model.particles.kind
+    pos = model.particles.pos + np.random.default_rng(1).uniform(-0.3, 0.3, model.particles.pos.shape) * 0.01
+    pos[:, dim:] = 0.0
+    state = {"pos": pos, "vel": np.zeros_like(pos), "pressure": np.zeros(len(k)), "kind": k,
+             "id": np.arange(len(k), dtype=np.int32)}
+    s = make_solver(model, threads=2, state=state)
+    re = (model.params.re_n + model.params.skin) * (1 - 1e-9)  # the list's own radius (without: the skin hides gaps)
+    counts = np.array([len(c) - 1 for c in cKDTree(pos).query_ball_point(pos, re * (1 - 1e-12))])
+    assert s.neighbor_stats(re) == (counts.min(), pytest.approx(counts.mean(), rel=1e-12), counts.max())
 
 
 def test_degenerate_grid_is_refused():

@@ -15,6 +15,8 @@ namespace mps {
 
 struct Cpu {
   static constexpr const char* name = "cpu";
+  // The neighbour list's cell scan in SIMD over float positions (neighbor_list.hpp).
+  static constexpr bool vector_cell_scan = true;
   template <class T>
   using vector = std::vector<T>;
 

@@ -89,6 +89,8 @@ struct Apply {  // counting index -> f(i), for CUB's input iterator
 
 struct Cuda {
   static constexpr const char* name = "cuda";
+  // One thread per particle: the scalar double-precision cell scan.
+  static constexpr bool vector_cell_scan = false;
   template <class T>
   using vector = DeviceVector<T>;
 

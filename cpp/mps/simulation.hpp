@@ -1,6 +1,7 @@
 // The simulation on one execution backend. step() is the table of contents of
 // the method (SPEC section 1); every stage is a named, timed call.
 #pragma once
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -194,10 +195,17 @@ class Simulation {
 
   void build_neighbor_list() {
     const real near = p_.re_n + p_.skin, far = std::fmax(p_.re_n, p_.re_lap) + p_.skin;
+    const float *fx = nullptr, *fy = nullptr, *fz = nullptr;
+    if (Exec::vector_cell_scan && std::max({grid_.nx, grid_.ny, grid_.nz}) <= NeighborListFill::FLOAT_CELLS) {
+      if (int(float_pos_.size()) < 3 * n_) float_pos_.resize(3 * std::size_t(n_));
+      float* f = float_pos_.data();
+      Exec::for_each(n_, FloatPositions{grid_, pos_.data(), f, f + n_, f + 2 * n_});
+      fx = f; fy = f + n_; fz = f + 2 * n_;
+    }
     for (;;) {
       const long cap = list_capacity_;
       if (list_index_.size() < std::size_t(n_) * cap) list_index_.resize(std::size_t(n_) * cap);
-      Exec::for_each(n_, NeighborListFill{cells(), kind_.data(), near, far, cap, list_near_end_.data(),
+      Exec::for_each(n_, NeighborListFill{cells(), fx, fy, fz, kind_.data(), near, far, cap, list_near_end_.data(),
                                           list_far_begin_.data(), list_index_.data(), row_count_.data()});
       const int most = Exec::reduce(n_, 0, sim_detail::Count{row_count_.data()}, Max{});
       const long wanted = long(most * 1.25) + 8;  // a margin over the largest count
@@ -408,6 +416,7 @@ class Simulation {
   vec<Vec3> pos_, vel_, vel_star_, tmp_vec_, pos_binned_;
   vec<real> pressure_, pnd_, rhs_, diag_, tmp_real_;
   vec<matrix_real> val_;
+  vec<float> float_pos_;  // FloatPositions of the last binning (CPU)
   vec<std::uint8_t> kind_, surface_, tmp_u8_, unknown_;  // unknown_: rows the multigrid aggregates
   vec<int> id_, perm_, tmp_int_, row_count_, row_ptr_, col_, cell_offset_;
   vec<int> list_near_end_, list_far_begin_, list_index_;

@@ -78,31 +78,38 @@ MPS_HD_INLINE void for_each_neighbor(const NeighborView& nv, int i, real re, F&&
   if (re > l.near_radius) visit(l.far_begin[i], slot + l.capacity);
 }
 
-// The same by scanning the 3x3(x3) cells around i's binned cell.
+// rows(jb, je) for each x-row of cells in the 3x3(x3) block around i's binned
+// cell: the x-neighbours of a row are consecutive cells, hence one index range.
 template <class F>
-MPS_HD_INLINE void for_each_cell_neighbor(const NeighborView& nv, int i, real re, F&& f) {
+MPS_HD_INLINE void for_each_cell_row(const NeighborView& nv, int i, F&& rows) {
   const Grid& g = nv.grid;
   const std::uint32_t c = nv.key[i];
   const int ix = int(c % std::uint32_t(g.nx));
   const int iy = int((c / std::uint32_t(g.nx)) % std::uint32_t(g.ny));
   const int iz = int(c / (std::uint32_t(g.nx) * std::uint32_t(g.ny)));
-  const Vec3 xi = nv.pos[i];
-  const real re2 = re * re;
   const int z0 = iz > 0 ? iz - 1 : 0, z1 = iz + 1 < g.nz ? iz + 1 : g.nz - 1;
   const int y0 = iy > 0 ? iy - 1 : 0, y1 = iy + 1 < g.ny ? iy + 1 : g.ny - 1;
   const int x0 = ix > 0 ? ix - 1 : 0, x1 = ix + 1 < g.nx ? ix + 1 : g.nx - 1;
   for (int z = z0; z <= z1; ++z)
     for (int y = y0; y <= y1; ++y) {
-      // The x-neighbours of a row are consecutive cells, hence one index range.
       const int row = (z * g.ny + y) * g.nx;
-      const int jb = nv.cell_start[row + x0], je = nv.cell_end[row + x1];
-      for (int j = jb; j < je; ++j) {
-        if (j == i) continue;
-        const Vec3 d = nv.pos[j] - xi;
-        const real r2 = norm2(d);
-        if (r2 < re2) f(j, d, sqrt(r2));
-      }
+      rows(nv.cell_start[row + x0], nv.cell_end[row + x1]);
     }
+}
+
+// The same as for_each_neighbor by scanning the 3x3(x3) cells around i's binned cell.
+template <class F>
+MPS_HD_INLINE void for_each_cell_neighbor(const NeighborView& nv, int i, real re, F&& f) {
+  const Vec3 xi = nv.pos[i];
+  const real re2 = re * re;
+  for_each_cell_row(nv, i, [&](int jb, int je) {
+    for (int j = jb; j < je; ++j) {
+      if (j == i) continue;
+      const Vec3 d = nv.pos[j] - xi;
+      const real r2 = norm2(d);
+      if (r2 < re2) f(j, d, sqrt(r2));
+    }
+  });
 }
 
 // Same loop around an arbitrary point (probes, gauges); no particle is skipped.

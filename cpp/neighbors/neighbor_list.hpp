@@ -23,10 +23,32 @@ MPS_HD_INLINE void fill_slot(int i, long capacity, real near_radius, int* near_e
   far_begin[i] = int(b);
 }
 
+// Single-precision copies of the positions relative to the grid origin, in
+// three arrays (x, y, z), for the CPU's vectorised cell scan below.
+struct FloatPositions {
+  Grid grid;
+  const Vec3* pos;
+  float *x, *y, *z;
+  MPS_HD void operator()(int i) const {
+    x[i] = float(pos[i].x - grid.origin.x);
+    y[i] = float(pos[i].y - grid.origin.y);
+    z[i] = float(pos[i].z - grid.origin.z);
+  }
+};
+
 // Fills i's slot: near candidates from the front, far ones from the back, each
 // in cell-scan order; count[i] = all candidates (> capacity: overflowed).
+// With float positions (x != nullptr) the scan tests distances in single
+// precision (fill_from_rows), else in double.
 struct NeighborListFill {
+  // Float positions are used where a grid spans at most this many cells: their
+  // error, at most 2e-7 of the grid's extent per distance, then stays below
+  // FLOAT_MARGIN (the radii's widening, in cells) by a factor of two.
+  static constexpr int FLOAT_CELLS = 2000;
+  static constexpr real FLOAT_MARGIN = 1e-3;
+
   NeighborView cells;  // without a list
+  const float *x, *y, *z;  // FloatPositions, or nullptr
   const std::uint8_t* kind;
   real near_radius, far_radius;
   long capacity;
@@ -36,18 +58,69 @@ struct NeighborListFill {
   int* count;
   MPS_HD void operator()(int i) const {
     int c = 0;
-    fill_slot(i, capacity, near_radius, near_end, far_begin, index, [&](auto&& put) {
-      if (has_neighbor_list(kind[i]))
-        for_each_cell_neighbor(cells, i, far_radius, [&](int j, Vec3, real r) {
-          if (++c <= capacity) put(j, r);
-        });
-    });
+    const bool listed = has_neighbor_list(kind[i]);
+    if (listed && x) {
+      c = fill_from_rows(i);
+    } else {
+      fill_slot(i, capacity, near_radius, near_end, far_begin, index, [&](auto&& put) {
+        if (listed)
+          for_each_cell_neighbor(cells, i, far_radius, [&](int j, Vec3, real r) {
+            if (++c <= capacity) put(j, r);
+          });
+      });
+    }
     count[i] = c;
+  }
+
+  // Per chunk of a row of cells, the squared distances in single precision (a
+  // loop the compiler vectorises), then the kept ones picked without branches
+  // (which are kept is random: branches would mispredict) and written. The radii
+  // are widened by FLOAT_MARGIN cells, so the list is a superset of the
+  // candidates and holds every one within near_radius among the near ones;
+  // the stages test the exact distances.
+  MPS_HD int fill_from_rows(int i) const {
+    constexpr int CHUNK = 64;
+    const real w = FLOAT_MARGIN * cells.grid.h;
+    const float near2 = float((near_radius + w) * (near_radius + w)), far2 = float((far_radius + w) * (far_radius + w));
+    const float xi = x[i], yi = y[i], zi = z[i];
+    const float *xs = x, *ys = y, *zs = z;  // locals: the writes below cannot move them
+    int* const slot = index;
+    long a = long(i) * capacity, b = a + capacity;
+    int c = 0;
+    for_each_cell_row(cells, i, [&](int jb, int je) {
+      for (int j0 = jb; j0 < je; j0 += CHUNK) {
+        const int m = je - j0 < CHUNK ? je - j0 : CHUNK;
+        float r2[CHUNK];
+        for (int k = 0; k < m; ++k) {
+          const float dx = xs[j0 + k] - xi, dy = ys[j0 + k] - yi, dz = zs[j0 + k] - zi;
+          r2[k] = dx * dx + dy * dy + dz * dz;
+        }
+        if (i >= j0 && i < j0 + m) r2[i - j0] = far2;  // not its own neighbour
+        int kept[CHUNK], n = 0;
+        for (int k = 0; k < m; ++k) {
+          kept[n] = k;
+          n += r2[k] < far2;
+        }
+        for (int t = 0; t < n; ++t, ++c) {
+          if (c >= capacity) continue;  // overflowed: only counted
+          const int k = kept[t];
+          const bool near = r2[k] < near2;
+          slot[near ? a : b - 1] = j0 + k;
+          a += near;
+          b -= !near;
+        }
+      }
+    });
+    near_end[i] = int(a);
+    far_begin[i] = int(b);
+    return c;
   }
 };
 
 // The same slot layout from a list of candidates, keeping those now within the
-// radii (the exact neighbours, for stages at fixed positions).
+// radii (the exact neighbours, for stages at fixed positions). About half of
+// the candidates are kept, at random: the kept ones are picked without
+// branches, and the distances compared squared.
 struct NeighborListFilter {
   NeighborView candidates;
   real near_radius, far_radius;
@@ -56,9 +129,26 @@ struct NeighborListFilter {
   int* far_begin;
   int* index;
   MPS_HD void operator()(int i) const {
-    fill_slot(i, capacity, near_radius, near_end, far_begin, index, [&](auto&& put) {
-      for_each_neighbor(candidates, i, far_radius, [&](int j, Vec3, real r) { put(j, r); });
-    });
+    const NeighborList& l = candidates.list;
+    const real near2 = near_radius * near_radius, far2 = far_radius * far_radius;
+    const Vec3 xi = candidates.pos[i];
+    int* const slot = index;
+    long a = long(i) * capacity, b = a + capacity;
+    const auto keep_from = [&](long kb, long ke) {
+      for (long k = kb; k < ke; ++k) {
+        const int j = l.index[k];
+        const real r2 = norm2(candidates.pos[j] - xi);
+        const bool near = r2 < near2, keep = r2 < far2;
+        slot[near ? a : b - 1] = j;  // the candidates fit, so there is a free place
+        a += near;
+        b -= keep & !near;
+      }
+    };
+    const long start = long(i) * l.capacity;
+    keep_from(start, l.near_end[i]);
+    if (far_radius > l.near_radius) keep_from(l.far_begin[i], start + l.capacity);
+    near_end[i] = int(a);
+    far_begin[i] = int(b);
   }
 };
 
