@@ -28,9 +28,19 @@ struct Cpu {
   // more than they do (the coarse multigrid levels are a few hundred cells).
   static constexpr int MIN_PARALLEL = 4096;
 
+  // Chunks of 512 items, handed out dynamically: the cell-sorted rows cost
+  // unevenly (dummy rows nothing, water rows their neighbours).
   template <class F>
   static void for_each(int n, const F& f) {
 #pragma omp parallel for schedule(dynamic, 512) if (n >= MIN_PARALLEL)
+    for (int i = 0; i < n; ++i) f(i);
+  }
+
+  // The same for loops over a few costly items (blocks of rows): parallel at
+  // any length, one item at a time.
+  template <class F>
+  static void for_each_block(int n, const F& f) {
+#pragma omp parallel for schedule(dynamic, 1)
     for (int i = 0; i < n; ++i) f(i);
   }
 

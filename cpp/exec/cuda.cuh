@@ -103,6 +103,11 @@ struct Cuda {
     cuda_detail::for_each_kernel<<<(n + block - 1) / block, block>>>(n, f);
     cuda_check(cudaGetLastError(), "kernel launch");
   }
+  // Loops over a few costly items (blocks of rows): one thread each, as for_each.
+  template <class F>
+  static void for_each_block(int n, const F& f) {
+    for_each(n, f);
+  }
 
   template <class T, class F, class Op>
   static T reduce(int n, T init, const F& f, const Op& op) {

@@ -182,7 +182,7 @@ class Pcg {
   void precondition(const CsrMatrix& A, const real* r, real* z, int n, const PreconditionerChoice& pc) {
     using namespace pcg_detail;
     if (pc.kind == PRECOND_BLOCK_SGS) {
-      Exec::for_each((n + pc.block - 1) / pc.block, BlockSgs{A, r, z, n, pc.block});
+      Exec::for_each_block((n + pc.block - 1) / pc.block, BlockSgs{A, r, z, n, pc.block});
       return;
     }
     Exec::for_each(n, JacobiApply{A.diag, r, z});
