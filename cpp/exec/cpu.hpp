@@ -32,7 +32,11 @@ struct Cpu {
   // unevenly (dummy rows nothing, water rows their neighbours).
   template <class F>
   static void for_each(int n, const F& f) {
-#pragma omp parallel for schedule(dynamic, 512) if (n >= MIN_PARALLEL)
+    if (n < MIN_PARALLEL) {  // not even a one-thread team: the W-cycle makes thousands of these calls
+      for (int i = 0; i < n; ++i) f(i);
+      return;
+    }
+#pragma omp parallel for schedule(dynamic, 512)
     for (int i = 0; i < n; ++i) f(i);
   }
 
@@ -64,7 +68,16 @@ struct Cpu {
 
   // out[i] = sum of in[0..i-1]; out has n+1 entries, out[n] = total.
   static void exclusive_scan(const int* in, int* out, int n) {
-    const int nt = n >= MIN_PARALLEL ? omp_get_max_threads() : 1;
+    if (n < MIN_PARALLEL) {
+      long run = 0;
+      for (int i = 0; i < n; ++i) {
+        out[i] = int(run);
+        run += in[i];
+      }
+      out[n] = int(run);
+      return;
+    }
+    const int nt = omp_get_max_threads();
     std::vector<long> part(nt + 1, 0);
 #pragma omp parallel num_threads(nt)
     {
