@@ -296,10 +296,12 @@ class Multigrid {
 
  public:
   // Jacobi damping, coarse-correction scale, sweeps on the one-cell level,
-  // cycles per coarse correction (2: a W-cycle) (tuned on dambreak3d and the
-  // tanks; docs/performance.md).
+  // cycles per coarse correction (2: a W-cycle) on levels of at least
+  // W_MIN_CELLS active cells (smaller ones: one; their many W-cycle visits
+  // made small 2D cases 25 % slower at the same iterations) (tuned on
+  // dambreak3d, the tanks and the 2D dam break; docs/performance.md).
   static constexpr real OMEGA = 1.0, SCALE = 1.5;
-  static constexpr int COARSEST_SWEEPS = 4, GAMMA = 2;
+  static constexpr int COARSEST_SWEEPS = 4, GAMMA = 2, W_MIN_CELLS = 64;
 
   // Build the levels for matrix A (n rows, binned in `box`'s cells).
   void setup(const CsrMatrix& A, int n, CellBox box, const int* cell_offset, const std::uint32_t* key,
@@ -381,9 +383,9 @@ class Multigrid {
     Exec::for_each(L.m, StencilJacobi{L.a.data(), L.t.data(), OMEGA, false, L.z.data()});
   }
 
-  // Level l's correction z from its right-hand side r: GAMMA cycles, each on
-  // the residual the previous ones left (a symmetric stationary iteration, so
-  // the preconditioner stays SPD).
+  // Level l's correction z from its right-hand side r: GAMMA cycles (one on a
+  // small level), each on the residual the previous ones left (a symmetric
+  // stationary iteration, so the preconditioner stays SPD).
   void correct_level(int l) {
     using namespace mg_detail;
     Level& L = levels_[l];
@@ -391,10 +393,11 @@ class Multigrid {
       L.r0.resize(L.r.size()); L.sum.resize(L.r.size());
     }
     Exec::for_each(L.m, CopyArray<real>{L.r.data(), L.r0.data()});
-    for (int k = 0; k < GAMMA; ++k) {
+    const int gamma = L.m >= W_MIN_CELLS ? GAMMA : 1;
+    for (int k = 0; k < gamma; ++k) {
       cycle(l);
       Exec::for_each(L.m, AddTo{L.z.data(), k == 0, L.sum.data()});
-      if (k + 1 < GAMMA)
+      if (k + 1 < gamma)
         Exec::for_each(L.m, StencilResidual{L.a.data(), L.nb.data(), L.r0.data(), L.sum.data(), L.r.data()});
     }
     Exec::for_each(L.m, CopyArray<real>{L.sum.data(), L.z.data()});
