@@ -5,7 +5,8 @@ Martin & Moyce, Phil. Trans. R. Soc. A 244 (1952), Table 2, typed in by Ocellari
 """
 import numpy as np
 
-from mpsflow.validation.dambreak import A, GATE_SHIFT, front_errors, front_history
+from mpsflow.geometry import FLUID, WALL
+from mpsflow.validation.dambreak import A, GATE_SHIFT, front, front_errors, front_history
 from physics import fluid
 
 
@@ -25,3 +26,28 @@ def check_front(validation_dir, backend):
     assert int(fluid(s).sum()) == r["n_fluid"]
     p = s.positions()[fluid(s)]
     assert p[:, 0].min() > 0 and p[:, 0].max() < 6 * A and p[:, 1].min() > 0
+
+
+class _Particles:
+    """The three solver queries the front reads, for hand-made particle sets."""
+
+    def __init__(self, kind, x, n):
+        self.kind, self.pos, self.n = np.array(kind, np.uint8), np.array(x, float), np.array(n, float)
+
+    def kinds(self):
+        return self.kind
+
+    def positions(self):
+        return np.column_stack([self.pos, np.zeros((len(self.pos), 2))])
+
+    def number_densities(self):
+        return self.n
+
+
+def test_front_of_a_burst_column_fails_the_metric_instead_of_the_run():
+    """Front = largest x of the fluid with n >= 0.3 n0; when the column has burst
+    into isolated particles, the farthest fluid particle (a huge error, not a
+    crash); NaN without fluid."""
+    assert front(_Particles([FLUID, FLUID, WALL], [0.1, 0.5, 0.9], [9.0, 1.0, 9.0]), 10.0) == 0.1
+    assert front(_Particles([FLUID, FLUID, WALL], [0.1, 0.5, 0.9], [1.0, 1.0, 9.0]), 10.0) == 0.5
+    assert np.isnan(front(_Particles([WALL], [0.9], [9.0]), 10.0))

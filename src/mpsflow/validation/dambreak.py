@@ -39,6 +39,16 @@ FRONT_BOUND = {True: 0.10, False: 0.05}
 HEIGHT_BOUND = {True: 0.10, False: 0.05}
 
 
+def front(s, n0) -> float:
+    """Largest x of the non-isolated fluid particles (n >= 0.3 n0); of all fluid
+    particles when none is (a burst column), so that the metric fails instead
+    of the run; NaN when no fluid is left."""
+    f = fluid(s)
+    x = s.positions()[f, 0]
+    joined = s.number_densities()[f] >= 0.3 * n0
+    return float(x[joined].max() if joined.any() else x.max() if x.size else np.nan)
+
+
 def front_history(overrides, threads=2, backend="cpu"):
     """Step the shipped dambreak2d case to T = 3; the front Z(T) and the residual
     column height H(τ) after every step."""
@@ -49,9 +59,8 @@ def front_history(overrides, threads=2, backend="cpu"):
     T, Z, height = [0.0], [1.0], [gauge.sample(s)[0] / (2 * A)]
     while s.info()["time"] * scale < T_MAX:
         s.step()
-        f = fluid(s) & (s.number_densities() >= 0.3 * n0)
         T.append(s.info()["time"] * scale)
-        Z.append(s.positions()[f, 0].max() / A)
+        Z.append(front(s, n0) / A)
         height.append(gauge.sample(s)[0] / (2 * A))
     return dict(T=np.array(T), Z=np.array(Z), H=np.array(height), s=s, n_fluid=n_fluid, l0=l0)
 

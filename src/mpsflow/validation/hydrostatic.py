@@ -86,6 +86,8 @@ def fluid_contained(r) -> bool:
     s, dim = r["s"], r["model"].dim
     f = fluid(s)
     p = s.positions()[f]
+    if not len(p):  # every fluid particle lost
+        return False
     inside = all(p[:, a].min() > 0 and p[:, a].max() < r["width"] for a in range(dim - 1))
     return bool(f.sum() == r["n_fluid"] and s.info()["removed"] == 0 and inside and p[:, dim - 1].min() > 0)
 
