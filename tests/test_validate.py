@@ -78,7 +78,7 @@ def test_quick_metrics_the_solver_meets(suite):
 
 def test_broken_gamma_fails_the_dam_break(tmp_path):
     """γ = 1 drops the divergence term of the mixed pressure source: the column
-    bursts and the front error grows to about 390 % (docs/validation.md)."""
+    bursts and the front error grows to about 300-400 % (docs/validation.md)."""
     r = validate(tmp_path / "broken", "dambreak2d", "--set", "mps.gamma=1.0")
     assert r.returncode == 1, r.stderr
     assert metrics(tmp_path / "broken", "dambreak2d")["front_error_shifted"]["passed"] is False
