@@ -212,12 +212,11 @@ struct StencilJacobi {
     z[k] = start ? dz : z[k] + dz;
   }
 };
-// sum = x (start) or sum += x.
+// y += x.
 struct AddTo {
   const real* x;
-  bool start;
-  real* sum;
-  MPS_HD void operator()(int k) const { sum[k] = start ? x[k] : sum[k] + x[k]; }
+  real* y;
+  MPS_HD void operator()(int k) const { y[k] += x[k]; }
 };
 struct RestrictCells {
   LevelView fine;
@@ -389,18 +388,20 @@ class Multigrid {
   void correct_level(int l) {
     using namespace mg_detail;
     Level& L = levels_[l];
-    if (int(L.r0.size()) < L.m) {
-      L.r0.resize(L.r.size()); L.sum.resize(L.r.size());
-    }
-    Exec::for_each(L.m, CopyArray<real>{L.r.data(), L.r0.data()});
     const int gamma = L.m >= W_MIN_CELLS ? GAMMA : 1;
-    for (int k = 0; k < gamma; ++k) {
-      cycle(l);
-      Exec::for_each(L.m, AddTo{L.z.data(), k == 0, L.sum.data()});
-      if (k + 1 < gamma)
-        Exec::for_each(L.m, StencilResidual{L.a.data(), L.nb.data(), L.r0.data(), L.sum.data(), L.r.data()});
+    if (gamma > 1) {
+      if (L.r0.size() < L.r.size()) {
+        L.r0.resize(L.r.size()); L.sum.resize(L.r.size());
+      }
+      Exec::for_each(L.m, CopyArray<real>{L.r.data(), L.r0.data()});
     }
-    Exec::for_each(L.m, CopyArray<real>{L.sum.data(), L.z.data()});
+    cycle(l);
+    for (int k = 1; k < gamma; ++k) {  // z so far in sum; the next cycle on r0 - A sum, added to it
+      Exec::for_each(L.m, CopyArray<real>{L.z.data(), L.sum.data()});
+      Exec::for_each(L.m, StencilResidual{L.a.data(), L.nb.data(), L.r0.data(), L.sum.data(), L.r.data()});
+      cycle(l);
+      Exec::for_each(L.m, AddTo{L.sum.data(), L.z.data()});
+    }
   }
 
   // One cycle on level l: z from r (z starts at 0).
