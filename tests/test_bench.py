@@ -29,3 +29,33 @@ def test_bench_numbers_agree_with_a_plain_run(tmp_path, capsys):
 def test_bench_rejects_bad_thread_list(capsys):
     assert main(["bench", "--case", "hydrostatic2d", "--threads", "1,two"]) == 2
     assert "--threads 1,two" in capsys.readouterr().err
+
+
+def test_bench_from_a_run_folder_times_its_checkpoint_state(tmp_path, capsys):
+    from mpsflow import checkpoint as ckpt
+    from mpsflow.case import load_case
+    from mpsflow.model import build_model, make_solver
+    from mpsflow.runner import RunInterrupted, Simulation
+    from physics import shipped
+    overrides = ["columns=10", "checkpoint.every_steps=10"]
+    out = tmp_path / "run"
+    with pytest.raises(RunInterrupted):
+        Simulation(load_case(shipped("dambreak2d"), overrides), out, threads=1, progress=False,
+                   overrides=overrides).run(stop_after_steps=30)
+    _, arrays, meta = ckpt.newest_valid(out / "checkpoints")
+    assert meta["step"] == 30
+    r = bench.run(None, [], [1], "cpu", steps=4, warmup=0, until=None, json_path=None, start_from=str(out))
+    row = r["runs"][0]
+    assert row["steps"] == 4 and row["start_time"] == meta["time"]
+    assert "from checkpoint_0000000030.npz" in capsys.readouterr().out
+    # the same 4 steps from the same state, without the harness
+    s = make_solver(build_model(load_case(shipped("dambreak2d"), overrides).raw), "cpu", 1, state=arrays)
+    s.step(4)
+    assert row["ppe_iterations_per_step"] == s.ppe_iterations_total() / 4
+
+
+def test_bench_from_refuses_a_folder_without_a_run(tmp_path, capsys):
+    assert main(["bench", "--from", str(tmp_path)]) == 2
+    assert f"--from {tmp_path}: not a result folder" in capsys.readouterr().err
+    assert main(["bench", "--from", str(tmp_path), "--case", "dambreak3d"]) == 2
+    assert "--from and --case" in capsys.readouterr().err

@@ -5,6 +5,10 @@ and per 1000 steps, wall seconds per simulated second, particle-steps per
 second (and per core), PPE iterations per step and seconds per iteration, the
 split over the stages of the step, memory per particle, and the parallel
 speed-up. The first `--warmup` steps are not timed.
+
+`--from DIR` starts from the newest checkpoint of a run folder (its case and
+overrides), so that a mid-run state is timed: a flow that has spread costs
+more per step than the initial column (the paper's timings are of whole runs).
 """
 from __future__ import annotations
 
@@ -12,8 +16,10 @@ import json
 import os
 import platform
 import time
+from pathlib import Path
 
-from .case import load_case
+from . import checkpoint as ckpt
+from .case import CaseError, load_case
 from .model import build_model, make_solver
 from .sanity import estimate
 
@@ -32,12 +38,20 @@ def resident_bytes() -> int:
         return 0
 
 
-def measure(model, backend: str, threads: int, steps: int, warmup: int, until: float | None) -> dict:
+def measure(model, backend: str, threads: int, steps: int, warmup: int, until: float | None,
+            start: tuple[dict, dict] | None = None) -> dict:
+    """Time `steps` steps (or until simulated time `until`) after `warmup` untimed ones, from the
+    initial state or from `start` = (arrays, meta) of a checkpoint."""
     rss0 = resident_bytes()
-    s = make_solver(model, backend, threads)
+    if start is None:
+        s = make_solver(model, backend, threads)
+    else:
+        arrays, meta = start
+        s = make_solver(model, backend, threads, state=arrays)
+        s.set_clock(meta["time"], meta["step"], meta["removed"] + s.info()["removed"])
     s.step(warmup)
     before, it0, t_sim0 = dict(s.stage_seconds()), s.ppe_iterations_total(), s.info()["time"]
-    bins0 = s.binnings()
+    bins0, step0 = s.binnings(), int(s.info()["step"])
     t0 = time.perf_counter()
     if until is None:
         info = s.step(steps)
@@ -45,7 +59,7 @@ def measure(model, backend: str, threads: int, steps: int, warmup: int, until: f
         while s.info()["time"] < until - 1e-12:
             info = s.step(10)
     wall = time.perf_counter() - t0
-    done = int(info["step"]) - warmup
+    done = int(info["step"]) - step0
     after = s.stage_seconds()
     n = int(info["active"])
     iterations = (s.ppe_iterations_total() - it0) / done
@@ -53,7 +67,7 @@ def measure(model, backend: str, threads: int, steps: int, warmup: int, until: f
     simulated = info["time"] - t_sim0
     cores = threads or os.cpu_count()
     return {"backend": backend, "threads": threads, "cores": cores, "particles": n, "steps": done,
-            "simulated_seconds": simulated, "mean_dt": simulated / done,
+            "start_time": t_sim0, "simulated_seconds": simulated, "mean_dt": simulated / done,
             "seconds_per_step": wall / done, "seconds_per_1000_steps": 1000 * wall / done,
             "wall_seconds_per_simulated_second": wall / simulated,
             "particle_steps_per_second": n * done / wall,
@@ -76,11 +90,32 @@ def table(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
-def run(case_name: str, overrides: list[str], threads: list[int], backend: str, steps: int, warmup: int,
-        until: float | None, json_path: str | None, case_file=None) -> dict:
+def from_run_folder(folder: Path, overrides: list[str]):
+    """The case (with the run's overrides, then `overrides`) and newest valid checkpoint of a run folder."""
+    try:
+        run_info = json.loads((folder / "run.json").read_text())
+    except (OSError, ValueError) as e:
+        raise CaseError(f"--from {folder}: not a result folder of `mpsflow run` (run.json: {e})") from None
+    case = load_case(folder / "case.toml", run_info["overrides"] + list(overrides))
+    try:
+        path, arrays, meta = ckpt.newest_valid(folder / "checkpoints")
+    except ckpt.CheckpointError as e:
+        raise CaseError(f"--from {folder}: {e}") from None
+    return case, run_info["overrides"], path, (arrays, meta)
+
+
+def run(case_name: str | None, overrides: list[str], threads: list[int], backend: str, steps: int, warmup: int,
+        until: float | None, json_path: str | None, case_file=None, start_from: str | None = None) -> dict:
     from .cli import case_path
-    name, preset = CASES.get(case_name, (case_name, []))
-    case = load_case(case_file or case_path(name), preset + list(overrides))
+    start = None
+    if start_from:
+        case, preset, path, start = from_run_folder(Path(start_from), overrides)
+        case_name = f"{case.raw['case']['name']} from {path.name} (t = {start[1]['time']:.4g} s)"
+        if until is not None and until <= start[1]["time"]:
+            raise CaseError(f"--until {until:g}: the checkpoint is already at t = {start[1]['time']:.6g} s")
+    else:
+        name, preset = CASES.get(case_name, (case_name, []))
+        case = load_case(case_file or case_path(name), preset + list(overrides))
     model = build_model(case.raw)
     counts = model.particles.counts()
     est = estimate(case.raw)
@@ -88,7 +123,7 @@ def run(case_name: str, overrides: list[str], threads: list[int], backend: str, 
           f"{counts['dummy']:,} dummy particles, solver {case.raw['solver']['preconditioner']}-PCG "
           f"(tolerance {case.raw['solver']['tolerance']:g}); {platform.node()}, {os.cpu_count()} cores, "
           f"{time.strftime('%Y-%m-%d %H:%M')}")
-    rows = [measure(model, backend, t, steps, warmup, until) for t in threads]
+    rows = [measure(model, backend, t, steps, warmup, until, start) for t in threads]
     print(table(rows))
     total = sum(counts.values())
     measured = rows[0]["solver_resident_bytes"] / total  # host memory the first solver added (CPU runs)

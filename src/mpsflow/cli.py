@@ -75,7 +75,10 @@ def cmd_bench(a) -> int:
         threads = [int(t) for t in a.threads.split(",")]
     except ValueError:
         raise CaseError(f"--threads {a.threads}: expected comma-separated thread counts, e.g. 1,2") from None
-    run(a.case, a.overrides, threads, a.backend, a.steps, a.warmup, a.until, a.json)
+    if a.start_from and a.case:
+        raise CaseError("--from and --case: give one (--from takes the case of the run folder)")
+    run(a.case or "dambreak3d", a.overrides, threads, a.backend, a.steps, a.warmup, a.until, a.json,
+        start_from=a.start_from)
     return 0
 
 
@@ -147,8 +150,10 @@ def parser() -> argparse.ArgumentParser:
     i.add_argument("--picture", help="PNG of the initial geometry (default: NAME_geometry.png)")
     i.set_defaults(func=cmd_inspect)
     b = sub.add_parser("bench", help="time the solver on a benchmark case (output off) and print a table")
-    b.add_argument("--case", default="dambreak3d",
-                   help="dambreak3d (l0 = 0.02 m), bend (the bend case at l0 = 0.03 m), or any case name/file")
+    b.add_argument("--case", help="dambreak3d (l0 = 0.02 m; the default), bend (the bend case at l0 = 0.03 m), "
+                   "or any case name/file")
+    b.add_argument("--from", dest="start_from", metavar="DIR",
+                   help="start from the newest checkpoint of this `mpsflow run` result folder (its case)")
     b.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     b.add_argument("--steps", type=int, default=20, help="timed steps (default 20)")
     b.add_argument("--until", type=float, help="instead of --steps: time until this simulated time (s)")
