@@ -111,6 +111,8 @@ def test_every_output_has_its_shape(study):
     names, rows = table(folder / "probe_maxima.csv")
     assert names == ["probe", "place", "height_above_bed_m", "max_pa", "time_of_max_s", "max_mean_0.05s_pa"]
     assert [r[0] for r in rows] == [f"{p}_{h}" for p in "ABC" for h in ("05", "15", "25", "35", "45")]
+    # at 1 s the front has not reached the bend or the end wall: every probe is dry, with no time of a maximum
+    assert all(float(r[3]) == 0 and np.isnan(float(r[4])) for r in rows)
     names, rows = table(folder / "surface_velocity_t1.csv")
     assert names == ["x_m", "y_m", "z_top_m", "u_m_s", "v_m_s", "w_m_s", "speed_m_s"]
     assert rows == []  # at 1 s the front (< 4 m) has not reached the bend window (from 5.3 m)

@@ -185,14 +185,23 @@ def probe_heights(lv: Level) -> dict[str, float]:
     return {p["name"]: p["position"][2] - step for p in lv.raw["probe"]}
 
 
+# A probe whose pressure never reaches this is dry (0.1 mm of water; the PPE's
+# rounding leaves values like 1e-136 Pa on barely wetted wall particles).
+DRY_PA = 1.0
+
+
 def probe_maxima(lv: Level) -> list[tuple]:
+    """Per probe: the maximum, its time and the maximum 0.05 s running mean; 0, NaN, 0 when dry."""
     t, series = read_series(lv.folder / "probes.csv")
     rows = []
     for name, h in probe_heights(lv).items():
         p = series[name]
         k = int(np.argmax(p))
-        rows.append((name, name.split("_")[0], h, float(p[k]), float(t[k]),
-                     float(running_mean(t, p, PRESSURE_WINDOW).max())))
+        if p[k] < DRY_PA:
+            rows.append((name, name.split("_")[0], h, 0.0, float("nan"), 0.0))
+            continue
+        mean = float(running_mean(t, p, PRESSURE_WINDOW).max())
+        rows.append((name, name.split("_")[0], h, float(p[k]), float(t[k]), mean if mean >= DRY_PA else 0.0))
     return rows
 
 
