@@ -20,7 +20,7 @@ from pathlib import Path
 
 from . import checkpoint as ckpt
 from .case import CaseError, load_case
-from .model import build_model, make_solver
+from .model import build_model, make_solver, solver_at_checkpoint
 from .sanity import estimate
 
 # The benchmark cases of issue 6 (dambreak3d at l0 = 0.02 m; the bend at 0.03 m).
@@ -43,12 +43,7 @@ def measure(model, backend: str, threads: int, steps: int, warmup: int, until: f
     """Time `steps` steps (or until simulated time `until`) after `warmup` untimed ones, from the
     initial state or from `start` = (arrays, meta) of a checkpoint."""
     rss0 = resident_bytes()
-    if start is None:
-        s = make_solver(model, backend, threads)
-    else:
-        arrays, meta = start
-        s = make_solver(model, backend, threads, state=arrays)
-        s.set_clock(meta["time"], meta["step"], meta["removed"] + s.info()["removed"])
+    s = make_solver(model, backend, threads) if start is None else solver_at_checkpoint(model, backend, threads, *start)
     s.step(warmup)
     before, it0, t_sim0 = dict(s.stage_seconds()), s.ppe_iterations_total(), s.info()["time"]
     bins0, step0 = s.binnings(), int(s.info()["step"])
@@ -91,17 +86,19 @@ def table(rows: list[dict]) -> str:
 
 
 def from_run_folder(folder: Path, overrides: list[str]):
-    """The case (with the run's overrides, then `overrides`) and newest valid checkpoint of a run folder."""
+    """The case of a run folder (its overrides, then `overrides`), the run's overrides, and its newest
+    valid checkpoint: (case, run overrides, path, arrays, meta)."""
+    from .runner import RunError, run_case
     try:
-        run_info = json.loads((folder / "run.json").read_text())
-    except (OSError, ValueError) as e:
-        raise CaseError(f"--from {folder}: not a result folder of `mpsflow run` (run.json: {e})") from None
+        _, run_info = run_case(folder)
+    except RunError as e:
+        raise CaseError(f"--from {folder}: not a result folder of `mpsflow run` ({e})") from None
     case = load_case(folder / "case.toml", run_info["overrides"] + list(overrides))
     try:
         path, arrays, meta = ckpt.newest_valid(folder / "checkpoints")
     except ckpt.CheckpointError as e:
         raise CaseError(f"--from {folder}: {e}") from None
-    return case, run_info["overrides"], path, (arrays, meta)
+    return case, run_info["overrides"], path, arrays, meta
 
 
 def run(case_name: str | None, overrides: list[str], threads: list[int], backend: str, steps: int, warmup: int,
@@ -109,10 +106,11 @@ def run(case_name: str | None, overrides: list[str], threads: list[int], backend
     from .cli import case_path
     start = None
     if start_from:
-        case, preset, path, start = from_run_folder(Path(start_from), overrides)
-        case_name = f"{case.raw['case']['name']} from {path.name} (t = {start[1]['time']:.4g} s)"
-        if until is not None and until <= start[1]["time"]:
-            raise CaseError(f"--until {until:g}: the checkpoint is already at t = {start[1]['time']:.6g} s")
+        case, preset, path, arrays, meta = from_run_folder(Path(start_from), overrides)
+        start = (arrays, meta)
+        case_name = f"{case.raw['case']['name']} from {path.name} (t = {meta['time']:.4g} s)"
+        if until is not None and until <= meta["time"]:
+            raise CaseError(f"--until {until:g}: the checkpoint is already at t = {meta['time']:.6g} s")
     else:
         name, preset = CASES.get(case_name, (case_name, []))
         case = load_case(case_file or case_path(name), preset + list(overrides))

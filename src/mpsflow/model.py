@@ -133,3 +133,12 @@ def make_solver(model: Model, backend: str = "cpu", threads: int = 0, state: dic
                              np.ascontiguousarray(state["kind"], dtype=np.uint8),
                              np.ascontiguousarray(state["id"], dtype=np.int32),
                              t["dt"], courant, threads)
+
+
+
+def solver_at_checkpoint(model: Model, backend: str, threads: int, arrays: dict, meta: dict):
+    """A solver at a checkpoint's particles and clock. Particles marked removed in the
+    checkpoint are dropped again on loading, so their count is added to the saved one."""
+    s = make_solver(model, backend, threads, state=arrays)
+    s.set_clock(meta["time"], meta["step"], meta["removed"] + s.info()["removed"])
+    return s

@@ -19,7 +19,7 @@ from .case import Case, load_case
 from .geometry import FLUID
 from .io.files import atomic_write_json
 from .io.vtk import PvdSeries, write_vtu
-from .model import Model, build_model, make_solver, vertical_axis
+from .model import Model, build_model, make_solver, solver_at_checkpoint, vertical_axis
 from .observers import CsvSeries, Gauges, Probes
 from .sanity import check_case
 
@@ -60,6 +60,15 @@ def _particles_report(solver, ids: np.ndarray, limit: int = 5) -> str:
     return "; ".join(rows) + more
 
 
+def run_case(out: Path):
+    """(case, run.json) of a result folder: its case file with the overrides it was run with."""
+    try:
+        run_info = json.loads((out / "run.json").read_text())
+    except (OSError, ValueError) as e:
+        raise RunError(f"{out}: not a resumable result folder (run.json: {e})") from None
+    return load_case(out / "case.toml", run_info["overrides"]), run_info
+
+
 class Simulation:
     """A case, its solver and its result folder. `run()` steps to the end time."""
 
@@ -91,11 +100,7 @@ class Simulation:
     @classmethod
     def resume(cls, out: Path, threads: int = 0, progress: bool = True) -> "Simulation":
         out = Path(out)
-        try:
-            run_info = json.loads((out / "run.json").read_text())
-        except (OSError, ValueError) as e:
-            raise RunError(f"{out}: not a resumable result folder (run.json: {e})") from None
-        case = load_case(out / "case.toml", run_info["overrides"])
+        case, run_info = run_case(out)
         return cls(case, out, run_info["backend"], threads or run_info["threads"], progress=progress,
                    overrides=run_info["overrides"], resume=True)
 
@@ -158,9 +163,7 @@ class Simulation:
             path, arrays, meta = ckpt.newest_valid(self.ckpt_dir)
         except ckpt.CheckpointError as e:
             raise RunError(f"cannot resume {self.out}: {e}") from None
-        self.solver = make_solver(self.model, self.backend, self.threads, state=arrays)
-        # particles marked removed in the checkpoint were dropped again just now
-        self.solver.set_clock(meta["time"], meta["step"], meta["removed"] + self.solver.info()["removed"])
+        self.solver = solver_at_checkpoint(self.model, self.backend, self.threads, arrays, meta)
         self.n_snap, self.next_snapshot, self.next_probe = meta["n_snap"], meta["next_snapshot"], meta["next_probe"]
         self.pvd.entries = [tuple(e) for e in meta["pvd"]]
         self.wall_before, self.ppe_before, self.ppe_max = meta["wall_seconds"], meta["ppe_iterations"], meta["ppe_max"]

@@ -195,13 +195,13 @@ def probe_maxima(lv: Level) -> list[tuple]:
     t, series = read_series(lv.folder / "probes.csv")
     rows = []
     for name, h in probe_heights(lv).items():
-        p = series[name]
+        p, place = series[name], name.split("_")[0]
         k = int(np.argmax(p))
         if p[k] < DRY_PA:
-            rows.append((name, name.split("_")[0], h, 0.0, float("nan"), 0.0))
+            rows.append((name, place, h, 0.0, float("nan"), 0.0))
             continue
         mean = float(running_mean(t, p, PRESSURE_WINDOW).max())
-        rows.append((name, name.split("_")[0], h, float(p[k]), float(t[k]), mean if mean >= DRY_PA else 0.0))
+        rows.append((name, place, h, float(p[k]), float(t[k]), mean if mean >= DRY_PA else 0.0))
     return rows
 
 
