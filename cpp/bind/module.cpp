@@ -98,6 +98,7 @@ NB_MODULE(_core, m) {
       .def_rw("alpha", &Params::alpha)
       .def_rw("gradient", &Params::gradient)
       .def_rw("clip_negative_pressure", &Params::clip_negative_pressure)
+      .def_rw("pressure_cap", &Params::pressure_cap)
       .def_rw("compressibility", &Params::compressibility)
       .def_rw("collision_distance", &Params::collision_distance)
       .def_rw("collision_distance_solid", &Params::collision_distance_solid)

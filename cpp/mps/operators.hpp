@@ -30,22 +30,28 @@ MPS_HD_INLINE real divergence(const NeighborView& nb, const Params& p, int i, co
 
 MPS_HD_INLINE real gradient_pressure(real p, bool clip) { return clip && p < 0 ? 0 : p; }
 
-// D/n0 sum (P_j + P_i) (r_j - r_i) / r^2 W (symmetric form) or with P_j - min P
-// (Koshizuka's form), over fluid and wall neighbours (dummies have no pressure).
+// D/n0 sum c_ij (r_j - r_i) / r^2 W over fluid and wall neighbours (dummies
+// have no pressure). Symmetric form: c_ij = P_j + P_i - 2 B_i with the
+// background B_i = max(0, Pmin_i - cap), Pmin_i the neighbourhood minimum: the
+// reference paper's P_j + P_i where Pmin_i < cap, and deeper a constant-offset
+// pressure, so that the P_i sum r W / r^2 part (the repulsion that keeps the
+// particles evenly spaced) stops growing with depth; uncapped it destabilises
+// deep fine-resolution water (docs/validation.md). Koshizuka's form: P_j - Pmin_i.
+// One pass: sum (c_ij) d W/r^2 = sum P_j d W/r^2 + (c_ij - P_j) sum d W/r^2.
 MPS_HD_INLINE Vec3 pressure_gradient(const ParticleView& v, const Params& p, int i, bool clip) {
   const real pi = gradient_pressure(v.pressure[i], clip);
-  real base = pi;  // P_i in the symmetric form, min_j P_j in Koshizuka's
-  if (p.gradient == GRADIENT_KOSHIZUKA)
-    for_each_neighbor(v.nb, i, p.re_n, [&](int j, Vec3, real) {
-      if (in_solve(v.kind[j])) base = fmin(base, gradient_pressure(v.pressure[j], clip));
-    });
-  const real sign = p.gradient == GRADIENT_KOSHIZUKA ? -1.0 : 1.0;
-  Vec3 g{0, 0, 0};
+  real pmin = pi;
+  Vec3 s_p{0, 0, 0}, s_1{0, 0, 0};
   for_each_neighbor(v.nb, i, p.re_n, [&](int j, Vec3 d, real r) {
     if (!in_solve(v.kind[j]) || r <= 0) return;
-    g += ((gradient_pressure(v.pressure[j], clip) + sign * base) / (r * r) * weight(r, p.re_n)) * d;
+    const real pj = gradient_pressure(v.pressure[j], clip);
+    const Vec3 e = (weight(r, p.re_n) / (r * r)) * d;
+    pmin = fmin(pmin, pj);
+    s_p += pj * e;
+    s_1 += e;
   });
-  return (p.dim / p.n0_n) * g;
+  const real base = p.gradient == GRADIENT_KOSHIZUKA ? -pmin : pi - 2 * fmax(real(0), pmin - p.pressure_cap);
+  return (p.dim / p.n0_n) * (s_p + base * s_1);
 }
 
 // ---- the stages ----

@@ -19,6 +19,7 @@ struct Params {
   real beta_low = 0.80, beta_high = 0.97, alpha = 0.9;  // free-surface rule
   int gradient = GRADIENT_SYMMETRIC;
   bool clip_negative_pressure = true;
+  real pressure_cap = INFINITY;  // symmetric form: background B_i = max(0, Pmin_i - cap), Pa
   real compressibility = 0.45e-9;  // 1/Pa; keeps the PPE regular for enclosed clusters
   real collision_distance = 0.005;        // fluid-fluid
   real collision_distance_solid = 0.008;  // fluid-wall/dummy
