@@ -86,6 +86,23 @@ def test_inspect_reports_without_stepping(tmp_path):
     assert "fluid" in r.stdout
 
 
+def test_inspect_and_bench_keep_existing_files(tmp_path):
+    # Nothing already written is lost: an existing picture or JSON file is replaced only on request.
+    pic, js = tmp_path / "g.png", tmp_path / "r.json"
+    for p in (pic, js):
+        p.write_text("earlier result")
+    args = ["inspect", shipped("dambreak2d"), "--set", "columns=10", "--picture", str(pic)]
+    r = mpsflow(*args, check=False)
+    assert r.returncode == 2 and f"{pic} exists" in r.stderr and "--overwrite" in r.stderr
+    r = mpsflow(*args[:-2], "--picture", str(tmp_path / "new.png"), "--json", str(js), check=False)
+    assert r.returncode == 2 and f"{js} exists" in r.stderr and not (tmp_path / "new.png").exists()
+    r = mpsflow("bench", "--case", "dambreak2d", "--steps", "1", "--json", str(js), check=False)
+    assert r.returncode == 2 and f"{js} exists" in r.stderr
+    assert pic.read_text() == js.read_text() == "earlier result"
+    mpsflow(*args, "--overwrite")
+    assert pic.stat().st_size > 10_000
+
+
 def test_cases_lists_the_shipped_cases():
     r = mpsflow("cases")
     for name in ("hydrostatic2d", "hydrostatic3d", "dambreak2d"):

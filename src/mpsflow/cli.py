@@ -56,12 +56,20 @@ def cmd_resume(a) -> int:
     return _report(Simulation.resume(Path(a.out), a.threads, progress=not a.quiet).run(), a.out)
 
 
+def refuse_to_replace(overwrite: bool, *paths) -> None:
+    """An output file that exists is replaced only with --overwrite (checked before any work)."""
+    for p in paths:
+        if p is not None and Path(p).exists() and not overwrite:
+            raise CaseError(f"{p} exists: pass --overwrite to replace it, or name another file")
+
+
 def cmd_inspect(a) -> int:
     from .inspect import draw_geometry, format_report, inspect_case
     case = load_case(case_path(a.case), a.overrides)
+    picture = Path(a.picture or f"{case.raw['case']['name']}_geometry.png")
+    refuse_to_replace(a.overwrite, picture, a.json)
     report, model = inspect_case(case.raw, a.threads)
     print(format_report(report))
-    picture = Path(a.picture or f"{case.raw['case']['name']}_geometry.png")
     draw_geometry(model, picture)
     print(f"picture of the initial geometry: {picture}")
     if a.json:
@@ -77,6 +85,7 @@ def cmd_bench(a) -> int:
         raise CaseError(f"--threads {a.threads}: expected comma-separated thread counts, e.g. 1,2") from None
     if a.start_from and a.case:
         raise CaseError("--from and --case: give one (--from takes the case of the run folder)")
+    refuse_to_replace(a.overwrite, a.json)
     run(a.case or "dambreak3d", a.overrides, threads, a.backend, a.steps, a.warmup, a.until, a.json,
         start_from=a.start_from)
     return 0
@@ -148,6 +157,7 @@ def parser() -> argparse.ArgumentParser:
     _add_case_args(i)
     i.add_argument("--json", help="also write the report as JSON to this file")
     i.add_argument("--picture", help="PNG of the initial geometry (default: NAME_geometry.png)")
+    i.add_argument("--overwrite", action="store_true", help="replace an existing picture or JSON file")
     i.set_defaults(func=cmd_inspect)
     b = sub.add_parser("bench", help="time the solver on a benchmark case (output off) and print a table")
     b.add_argument("--case", help="dambreak3d (l0 = 0.02 m; the default), bend (the bend case at l0 = 0.03 m), "
@@ -161,6 +171,7 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--threads", default="0", help="comma-separated CPU thread counts, 0 = all cores (default 0)")
     b.add_argument("--backend", default="cpu", choices=["cpu", "cuda"])
     b.add_argument("--json", help="also write the numbers to this JSON file")
+    b.add_argument("--overwrite", action="store_true", help="replace an existing JSON file")
     b.set_defaults(func=cmd_bench)
     st = sub.add_parser("study", help="run and compare several runs of a case")
     studies = st.add_subparsers(dest="study", required=True)
