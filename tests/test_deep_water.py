@@ -3,8 +3,8 @@
 with the reference paper's uncapped P_i + P_j gradient it breaks up within 60
 steps at Δt = 5e-4 s (its repulsion grows with the absolute pressure); with the
 default `mps.gradient_cap` it must keep every particle, and its spurious motion
-(RMS speed) must stay below that of the quick tanks that pass the hydrostatic
-test (0.03-0.04 √(g H) at the same time).
+(RMS speed) must stay at the level of the quick tanks that pass the hydrostatic
+test (0.03-0.04 √(g H) at the same time): below 0.05 √(g H).
 """
 import numpy as np
 

@@ -93,13 +93,14 @@ SCHEMA: dict[str, dict[str, Field]] = {
                            "neighbour asymmetry ‖F‖ exceeds alpha·‖F0‖ (‖F0‖: flat free surface).",
                            gt=0, le=2),
         "gradient": F("str", "symmetric", "Pressure gradient: `symmetric` uses p_i + p_j (conserves "
-                      "momentum; capped by `gradient_cap`), `koshizuka` p_j - min p (Koshizuka & Oka).",
+                      "momentum pair by pair where `gradient_cap` does not act), `koshizuka` p_j - min p "
+                      "(Koshizuka & Oka).",
                       choices=("symmetric", "koshizuka")),
         "gradient_cap": F("float", 10.0, "Symmetric gradient: where even the lowest neighbour pressure "
                           "exceeds this many layers of water (ρ|g| l0; 9.81 m/s² without gravity), p_i + p_j "
                           "is taken relative to that pressure, so that the repulsion in the p_i part stops "
-                          "growing with depth; without the cap deep water at fine resolution (60+ layers) "
-                          "breaks up. 1e9 = the reference paper's uncapped form (docs/validation.md).",
+                          "growing with depth; without the cap still water 75 or more layers deep breaks up "
+                          "(at Δt = 5e-4 s). 1e9 = the reference paper's uncapped form (docs/validation.md).",
                           "ρ g l0", ge=0),
         "clip_negative_pressure": F("bool", True, "Treat negative pressures as 0 in the pressure gradient."),
         "compressibility": F("float", 0.45e-9, "Artificial compressibility in the pressure equation "
