@@ -1,5 +1,6 @@
 """Runs that lose nothing: checkpoint/resume, interruption, damaged checkpoints, instability."""
 import csv
+import json
 import os
 import signal
 import subprocess
@@ -50,6 +51,23 @@ def test_resume_equals_continuous(tmp_path):
         assert rows_a == rows_b  # no gap, no duplicated row
         times = [float(r[0]) for r in rows_b[1:]]
         assert len(times) > 10 and np.all(np.diff(times) > 0)
+
+
+def test_resume_names_settings_whose_default_changed(tmp_path, capsys):
+    # A run started by an older version resumes under today's defaults; it must say where they differ.
+    out = tmp_path / "run"
+    run_steps(start(out, DAMBREAK), 10)
+    started = json.loads((out / "case.json").read_text())
+    del started["mps"]["gradient_cap"]  # a key the older version did not have
+    started["mps"]["gamma"] = 0.02      # a default that changed since
+    (out / "case.json").write_text(json.dumps(started))
+    capsys.readouterr()
+    sim = Simulation.resume(out, progress=False)
+    text = capsys.readouterr().out
+    assert "mps.gradient_cap is 10.0 now but was not a setting" in text
+    assert "mps.gamma is 0.01 now but was 0.02" in text
+    assert text.count("when the run started") == 2
+    assert sim.raw["mps"]["gamma"] == 0.01
 
 
 def test_sigint_leaves_a_resumable_checkpoint(tmp_path):

@@ -60,13 +60,37 @@ def _particles_report(solver, ids: np.ndarray, limit: int = 5) -> str:
     return "; ".join(rows) + more
 
 
-def run_case(out: Path):
-    """(case, run.json) of a result folder: its case file with the overrides it was run with."""
+def run_case(out: Path, warn=print):
+    """(case, run.json) of a result folder: its case file with the overrides it was run with.
+    The case is read under this version's defaults; where they give other values than the
+    run started with (case.json), `warn` says so, key by key."""
     try:
         run_info = json.loads((out / "run.json").read_text())
     except (OSError, ValueError) as e:
         raise RunError(f"{out}: not a resumable result folder (run.json: {e})") from None
-    return load_case(out / "case.toml", run_info["overrides"]), run_info
+    case = load_case(out / "case.toml", run_info["overrides"])
+    try:
+        started = json.loads((out / "case.json").read_text())
+    except (OSError, ValueError):
+        started = None
+    if started is not None:
+        for key, then, now in changed_settings(started, json.loads(json.dumps(case.raw))):
+            warn(f"{out}: {key} is {now!r} now but was {'not a setting' if then is _ABSENT else repr(then)} "
+                 "when the run started (another mpsflow version); the rest of the run uses the new value")
+    return case, run_info
+
+
+_ABSENT = object()
+
+
+def changed_settings(then: dict, now: dict, prefix=""):
+    """(dotted key, value then, value now) for every setting that differs."""
+    for key in sorted(set(then) | set(now)):
+        a, b = then.get(key, _ABSENT), now.get(key, _ABSENT)
+        if isinstance(a, dict) and isinstance(b, dict):
+            yield from changed_settings(a, b, f"{prefix}{key}.")
+        elif a != b:
+            yield f"{prefix}{key}", a, b
 
 
 class Simulation:
