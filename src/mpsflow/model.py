@@ -137,7 +137,6 @@ def make_solver(model: Model, backend: str = "cpu", threads: int = 0, state: dic
                              t["dt"], courant, threads)
 
 
-
 def solver_at_checkpoint(model: Model, backend: str, threads: int, arrays: dict, meta: dict):
     """A solver at a checkpoint's particles and clock. Particles marked removed in the
     checkpoint are dropped again on loading, so their count is added to the saved one."""

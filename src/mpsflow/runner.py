@@ -60,6 +60,9 @@ def _particles_report(solver, ids: np.ndarray, limit: int = 5) -> str:
     return "; ".join(rows) + more
 
 
+_ABSENT = object()  # a key missing on one side of changed_settings
+
+
 def run_case(out: Path, warn=print):
     """(case, run.json) of a result folder: its case file with the overrides it was run with.
     The case is read under this version's defaults; where they give other values than the
@@ -72,15 +75,12 @@ def run_case(out: Path, warn=print):
     try:
         started = json.loads((out / "case.json").read_text())
     except (OSError, ValueError):
-        started = None
-    if started is not None:
-        for key, then, now in changed_settings(started, json.loads(json.dumps(case.raw))):
-            warn(f"{out}: {key} is {now!r} now but was {'not a setting' if then is _ABSENT else repr(then)} "
-                 "when the run started (another mpsflow version); the rest of the run uses the new value")
+        return case, run_info  # nothing to compare with
+    as_saved = json.loads(json.dumps(case.raw))  # tuples as lists, as case.json holds them
+    for key, then, now in changed_settings(started, as_saved):
+        warn(f"{out}: {key} is {now!r} now but was {'not a setting' if then is _ABSENT else repr(then)} "
+             "when the run started (another mpsflow version); the rest of the run uses the new value")
     return case, run_info
-
-
-_ABSENT = object()
 
 
 def changed_settings(then: dict, now: dict, prefix=""):
