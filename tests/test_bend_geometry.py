@@ -40,3 +40,17 @@ def test_bend_channel_is_one_vessel():
     y_end = par["channel_offset"] + par["channel_width"] + par["reach2"]
     assert near(x_corner, y_end, z_mid)                        # end wall B
     assert near(x_gate + par["reach1"] + par["channel_width"], y_mid, z_mid)  # outer bend wall A
+
+
+def test_front_ignores_a_particle_alone_ahead_of_the_water():
+    # A particle sliding ahead on the bed has n = 0.3-0.4 n0 from the walls alone:
+    # only fluid with another fluid particle within r_e counts as the front.
+    import numpy as np
+    from mpsflow.post.centreline import Centreline, front
+    line = Centreline(np.array([[0.0, 0.0], [10.0, 0.0]]))
+    body = np.array([[x, 0.0, 0.1] for x in (1.0, 1.05, 1.1)])
+    alone = np.array([[1.5, 0.0, 0.1]])
+    pos = np.vstack([body, alone])
+    assert front(line, pos, np.full(4, 0.5), radius=0.126) == pytest.approx(1.1)
+    assert front(line, pos, np.array([0.5, 0.5, 0.1, 0.5]), radius=0.126) == pytest.approx(1.05)  # spray
+    assert np.isnan(front(line, alone, np.full(1, 0.5), radius=0.126))

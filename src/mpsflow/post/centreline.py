@@ -11,11 +11,16 @@ and what is measured along it.
   centres (fluid above, wall below), so measured from the wall particles'
   plane this height is the water depth: a column of n particles resting on a
   floor at z = 0 reads n l0.
-- Front: the largest s of the fluid particles that are not spray.
+- Front: the largest s of the fluid particles that are neither spray nor alone
+  (no other fluid particle within r_e). A particle sliding ahead on a dry bed
+  keeps n = 0.3-0.4 n0 from the wall and dummy particles alone, so the density
+  cannot tell it from the water body: at l0 = 0.06 m single particles run
+  0.2-0.5 m ahead of the connected water and make the front jump back and forth.
 """
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 SPRAY_DENSITY = 0.3  # n/n0 below this: a particle is an isolated drop (as in the 2D dam-break front)
 
@@ -89,7 +94,14 @@ def surface_profile(line: Centreline, pos: np.ndarray, density: np.ndarray, stat
     return out
 
 
-def front(line: Centreline, pos: np.ndarray, density: np.ndarray, min_density: float = SPRAY_DENSITY) -> float:
-    """The largest centre-line coordinate reached by fluid that is not spray (m)."""
+def front(line: Centreline, pos: np.ndarray, density: np.ndarray, radius: float,
+          min_density: float = SPRAY_DENSITY) -> float:
+    """The largest centre-line coordinate reached by fluid that is not spray and
+    has another fluid particle within `radius` (m)."""
     keep = density >= min_density
+    if np.any(keep):
+        pairs = cKDTree(pos).query_pairs(radius, output_type="ndarray")
+        accompanied = np.zeros(len(pos), bool)
+        accompanied[pairs.ravel()] = True
+        keep &= accompanied
     return float(line.coordinate(pos[keep]).max()) if np.any(keep) else float("nan")

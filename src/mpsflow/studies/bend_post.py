@@ -31,6 +31,7 @@ class Level:
         self.summary = json.loads((self.folder / "summary.json").read_text())
         self.geom = BendGeometry(self.raw["parameters"])
         self.l0 = self.raw["particles"]["spacing"]
+        self.re = self.raw["mps"]["re_number_density"] * self.l0
         self.level = self.raw["parameters"]["water_level"]
         self.boxes = self.geom.boxes_plan(self.raw)
         self.label = f"water level {self.level:g} m, l0 = {self.l0:g} m"
@@ -176,7 +177,7 @@ def fronts(lv: Level) -> dict:
     rows = []
     for time, path in snapshot_index(lv.folder):
         f = read_fluid(path, time)
-        rows.append((time, front(lv.geom.line, f.pos, f.density)))
+        rows.append((time, front(lv.geom.line, f.pos, f.density, lv.re)))
     return {"front_csv": write_table(lv.folder / "front.csv", ["time_s", "front_s_m"], rows)}
 
 
