@@ -38,7 +38,7 @@ def test_run_writes_every_output(tank_run):
     assert counts == {"fluid": 570, "wall": 119, "dummy": 250}
     assert summary["particles"]["removed"] == 0
     for stage in ("neighbor_search", "viscosity_gravity", "collision", "number_density", "free_surface",
-                  "ppe_assembly", "ppe_solve", "pressure_gradient"):
+                  "ppe_assembly", "ppe_solve", "pressure_gradient", "particle_shifting"):
         assert summary["stage_seconds"][stage] >= 0
     assert summary["ppe_iterations"]["mean"] > 0
     # snapshots: t = 0, 0.02, 0.04 and the end

@@ -76,12 +76,17 @@ def test_quick_metrics_the_solver_meets(suite):
     assert all(conv[f"front_error_shifted_{c}"]["value"] <= 0.10 for c in (10, 20, 40))
 
 
-def test_broken_gamma_fails_the_dam_break(tmp_path):
-    """γ = 1 drops the divergence term of the mixed pressure source: the column
-    bursts and the front error grows to about 300-400 % (docs/validation.md)."""
-    r = validate(tmp_path / "broken", "dambreak2d", "--set", "mps.gamma=1.0")
+def test_broken_gamma_fails_the_quick_suite(tmp_path):
+    """γ = 1 drops the divergence term of the mixed pressure source. The quick 2D
+    tank then bursts: fluid leaves it and the pressure error is several hundred
+    per cent. (The dam-break front no longer shows it: with particle shifting
+    the number-density source alone, Koshizuka's original, gives a 7 % front;
+    docs/validation.md, "Particle shifting".)"""
+    r = validate(tmp_path / "broken", "hydrostatic", "--set", "mps.gamma=1.0")
     assert r.returncode == 1, r.stderr
-    assert metrics(tmp_path / "broken", "dambreak2d")["front_error_shifted"]["passed"] is False
+    hydro = metrics(tmp_path / "broken", "hydrostatic")
+    assert hydro["pressure_error_2d"]["passed"] is False
+    assert hydro["fluid_contained_2d"]["passed"] is False
 
 
 def test_no_density_correction_fails_the_quick_tank():

@@ -111,6 +111,7 @@ NB_MODULE(_core, m) {
                    [](Params& p, int b) { p.preconditioner.block = b; })
       .def_prop_rw("preconditioner_degree", [](const Params& p) { return p.preconditioner.degree; },
                    [](Params& p, int d) { p.preconditioner.degree = d; })
+      .def_rw("shifting", &Params::shifting)
       .def_rw("skin", &Params::skin);
 
   nb::class_<Grid>(m, "Grid")
@@ -132,6 +133,7 @@ NB_MODULE(_core, m) {
     d["n0_lap"] = k.n0_lap;
     d["lambda0"] = k.lambda0;
     d["f0"] = k.f0;
+    d["c0"] = k.c0;
     return d;
   });
   m.def("weight", &weight, "r"_a, "re"_a);

@@ -8,7 +8,7 @@
 namespace mps {
 
 struct LatticeConstants {
-  real n0_n, n0_lap, lambda0, f0;
+  real n0_n, n0_lap, lambda0, f0, c0;
 };
 
 // Sums over the neighbours of the origin particle of a full square/cubic lattice;
@@ -16,7 +16,7 @@ struct LatticeConstants {
 inline LatticeConstants lattice_constants(int dim, real l0, real re_n, real re_lap) {
   const int m = int(std::ceil(std::fmax(re_n, re_lap) / l0)) + 1;
   const int mz = dim == 3 ? m : 0;
-  real n_n = 0, n_lap = 0, wr2 = 0, fx = 0, fy = 0, fz = 0, n_half = 0;
+  real c0 = 0, n_n = 0, n_lap = 0, wr2 = 0, fx = 0, fy = 0, fz = 0, n_half = 0;
   for (int a = -m; a <= m; ++a)
     for (int b = -m; b <= m; ++b)
       for (int c = -mz; c <= mz; ++c) {
@@ -24,6 +24,7 @@ inline LatticeConstants lattice_constants(int dim, real l0, real re_n, real re_l
         const real x = a * l0, y = b * l0, z = c * l0;
         const real r = std::sqrt(x * x + y * y + z * z);
         n_n += weight(r, re_n);
+        c0 += wendland(r, re_n);
         const real wl = weight(r, re_lap);
         n_lap += wl;
         wr2 += wl * r * r;
@@ -40,6 +41,7 @@ inline LatticeConstants lattice_constants(int dim, real l0, real re_n, real re_l
   k.n0_n = n_n;
   k.n0_lap = n_lap;
   k.lambda0 = wr2 / n_lap;
+  k.c0 = c0;
   k.f0 = dim / n_n * std::sqrt(fx * fx + fy * fy + fz * fz);
   return k;
 }
@@ -50,6 +52,7 @@ inline void complete(Params& p) {
   p.n0_lap = k.n0_lap;
   p.lambda0 = k.lambda0;
   p.f0 = k.f0;
+  p.c0 = k.c0;
 }
 
 }  // namespace mps

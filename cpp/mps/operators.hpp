@@ -265,6 +265,44 @@ struct Correct {
   }
 };
 
+// Stage 6: particle shifting (Lind et al. 2012, J. Comput. Phys. 231, 1499;
+// the coefficient of Skillen et al. 2013, Comput. Methods Appl. Mech. Eng. 265,
+// 163): a fluid particle moves down the gradient of the particle concentration
+// C = sum_j W / c0 (Wendland kernel, every kind of neighbour),
+// dr = -A l0 |u| dt grad C, so that the spacing stays even: a disordered packing
+// otherwise lets the symmetric gradient's p_i part flip the wall pressure from
+// step to step (docs/validation.md). At most 0.1 l0: with the correction that
+// stays inside half the neighbour skin (0.2 l0 forced a second binning per
+// step). Particles on the free surface and their neighbours stay put: there
+// grad C is the surface's own, and following it lifts the surface; its
+// tangential part alone was unstable.
+struct ShiftDisplacement {
+  ParticleView v;
+  Params p;
+  real dt;
+  Vec3* shift;
+  MPS_HD void operator()(int i) const {
+    Vec3 g{0, 0, 0};
+    bool near_surface = v.surface[i] != 0;
+    if (v.kind[i] == FLUID && !near_surface) {
+      for_each_neighbor(v.nb, i, p.re_n, [&](int j, Vec3 d, real r) {
+        if (r > 0) g += (wendland_slope(r, p.re_n) / (r * p.c0)) * d;
+        near_surface = near_surface || (v.kind[j] == FLUID && v.surface[j]);
+      });
+    }
+    if (near_surface || v.kind[i] != FLUID) g = Vec3{0, 0, 0};
+    g = (-p.shifting * p.l0 * norm(v.vel[i]) * dt) * g;
+    const real m = norm(g), cap = 0.1 * p.l0;
+    shift[i] = m > cap ? (cap / m) * g : g;
+  }
+};
+
+struct Displace {
+  const Vec3* shift;
+  Vec3* pos;
+  MPS_HD void operator()(int i) const { pos[i] += shift[i]; }
+};
+
 // Particles that left the domain (or whose position is not finite) are removed.
 struct MarkLeavers {
   Grid grid;

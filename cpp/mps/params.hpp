@@ -27,9 +27,10 @@ struct Params {
   real solver_tolerance = 1e-8;
   int solver_max_iterations = 2000;
   PreconditionerChoice preconditioner;
+  real shifting = 0.0;  // particle shifting coefficient A (0: off)
   real skin = 0.0;  // extra cell size beyond re; re-bin when 2 * max displacement > skin
   // Computed once from the ideal lattice (see lattice.hpp).
-  real n0_n = 0, n0_lap = 0, lambda0 = 0, f0 = 0;
+  real n0_n = 0, n0_lap = 0, lambda0 = 0, f0 = 0, c0 = 0;  // c0: Wendland lattice sum (shifting)
 };
 
 }  // namespace mps

@@ -102,6 +102,14 @@ SCHEMA: dict[str, dict[str, Field]] = {
                           "growing with depth; without the cap still water 75 or more layers deep breaks up "
                           "(at Δt = 5e-4 s). 1e9 = the reference paper's uncapped form (docs/validation.md).",
                           "ρ g l0", ge=0),
+        "shifting": F("float", 4.0, "Particle shifting coefficient A (Lind et al. 2012, with the "
+                      "velocity-scaled coefficient of Skillen et al. 2013): after each step a fluid particle "
+                      "that is neither on the free surface nor next to it moves by -A l0 |u| dt ∇C (C: the "
+                      "Wendland particle concentration, 1 on the ideal lattice), at most 0.1 l0. It keeps "
+                      "the spacing even; without it the wall pressure flips from step to step in violent "
+                      "flow at fine resolution. 0 = off, the reference paper's method; above about "
+                      "2/(Courant k), k = 2.2 (2D) or 1.3 (3D), it overshoots (docs/validation.md).",
+                      ge=0, le=20),
         "clip_negative_pressure": F("bool", True, "Treat negative pressures as 0 in the pressure gradient."),
         "compressibility": F("float", 0.45e-9, "Artificial compressibility in the pressure equation "
                              "(keeps it regular for enclosed fluid clusters).",

@@ -38,6 +38,7 @@ def params_from_case(raw: dict) -> "_core.Params":
     p.clip_negative_pressure = mps["clip_negative_pressure"]
     g_layer = math.hypot(*fl["gravity"]) or 9.81  # the cap's unit ρ|g| l0 needs a g without gravity
     p.pressure_cap = mps["gradient_cap"] * fl["density"] * g_layer * l0
+    p.shifting = mps["shifting"]
     p.compressibility = mps["compressibility"]
     p.collision_distance = mps["collision_distance"] * l0
     p.collision_distance_solid = mps["collision_distance_wall"] * l0

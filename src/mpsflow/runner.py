@@ -328,7 +328,7 @@ class Simulation:
         bad = ~(np.isfinite(s.velocities()).all(axis=1) & np.isfinite(s.positions()).all(axis=1))
         ids = s.ids()[bad]
         return (f"{message}: non-finite velocity or position after step {s.info()['step']} "
-                f"(t = {s.info()['time']:.6g} s, stages viscosity_gravity..pressure_gradient) in {len(ids)} "
+                f"(t = {s.info()['time']:.6g} s, stages viscosity_gravity..particle_shifting) in {len(ids)} "
                 f"particles: {_particles_report(s, ids)}. The last good checkpoint is in {self.ckpt_dir}")
 
     def _elapsed(self) -> float:
