@@ -282,15 +282,15 @@ struct ShiftDisplacement {
   real dt;
   Vec3* shift;
   MPS_HD void operator()(int i) const {
+    shift[i] = Vec3{0, 0, 0};
+    if (v.kind[i] != FLUID || v.surface[i]) return;
     Vec3 g{0, 0, 0};
-    bool near_surface = v.surface[i] != 0;
-    if (v.kind[i] == FLUID && !near_surface) {
-      for_each_neighbor(v.nb, i, p.re_n, [&](int j, Vec3 d, real r) {
-        if (r > 0) g += (wendland_slope(r, p.re_n) / (r * p.c0)) * d;
-        near_surface = near_surface || (v.kind[j] == FLUID && v.surface[j]);
-      });
-    }
-    if (near_surface || v.kind[i] != FLUID) g = Vec3{0, 0, 0};
+    bool near_surface = false;
+    for_each_neighbor(v.nb, i, p.re_n, [&](int j, Vec3 d, real r) {
+      if (r > 0) g += (wendland_slope(r, p.re_n) / (r * p.c0)) * d;
+      near_surface = near_surface || (v.kind[j] == FLUID && v.surface[j]);
+    });
+    if (near_surface) return;
     g = (-p.shifting * p.l0 * norm(v.vel[i]) * dt) * g;
     const real m = norm(g), cap = 0.1 * p.l0;
     shift[i] = m > cap ? (cap / m) * g : g;

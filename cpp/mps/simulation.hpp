@@ -280,15 +280,17 @@ class Simulation {
   void correct(real dt) {
     Exec::for_each(n_, PressureAcceleration{view(), p_, tmp_vec_.data()});
     Exec::for_each(n_, Correct{tmp_vec_.data(), dt, vel_.data(), pos_.data()});
-    Exec::for_each(n_, MarkLeavers{grid_, pos_.data(), kind_.data()});
   }
 
+  // Shifting, then the one check of the step's final positions for particles
+  // that left the domain.
   void shift(real dt) {
-    if (p_.shifting <= 0) return;
-    // The exact list of r*: a pair that came within r_e in the correction sits
-    // where the Wendland slope, zero at r_e, adds nothing.
-    Exec::for_each(n_, ShiftDisplacement{view(), p_, dt, tmp_vec_.data()});
-    Exec::for_each(n_, Displace{tmp_vec_.data(), pos_.data()});
+    if (p_.shifting > 0) {
+      // The exact list of r*: a pair that came within r_e in the correction sits
+      // where the Wendland slope, zero at r_e, adds nothing.
+      Exec::for_each(n_, ShiftDisplacement{view(), p_, dt, tmp_vec_.data()});
+      Exec::for_each(n_, Displace{tmp_vec_.data(), pos_.data()});
+    }
     Exec::for_each(n_, MarkLeavers{grid_, pos_.data(), kind_.data()});
   }
 
