@@ -18,13 +18,14 @@ MPS_HD_INLINE T laplacian(const NeighborView& nb, const Params& p, int i, const 
   return (2.0 * p.dim / (p.n0_lap * p.lambda0)) * s;
 }
 
-// D/n0 sum (u_j - u_i).(r_j - r_i) / r^2 W.
+// D/n0 sum (u_j - u_i).(r_j - r_i) / r^2 W: the sum's term, and the operator.
+MPS_HD_INLINE real divergence_term(Vec3 ui, Vec3 uj, Vec3 d, real r, real re) {
+  return r > 0 ? dot(uj - ui, d) / (r * r) * weight(r, re) : real(0);
+}
 MPS_HD_INLINE real divergence(const NeighborView& nb, const Params& p, int i, const Vec3* u) {
   const Vec3 ui = u[i];
   real s = 0;
-  for_each_neighbor(nb, i, p.re_n, [&](int j, Vec3 d, real r) {
-    if (r > 0) s += dot(u[j] - ui, d) / (r * r) * weight(r, p.re_n);
-  });
+  for_each_neighbor(nb, i, p.re_n, [&](int j, Vec3 d, real r) { s += divergence_term(ui, u[j], d, r, p.re_n); });
   return p.dim / p.n0_n * s;
 }
 
@@ -177,40 +178,38 @@ struct FreeSurface {
 };
 
 // Stage 4a: right-hand side of -lap(P) + (rho c / dt^2) P = -b, with the mixed
-// source b = (1 - gamma) rho/dt div(u*) - gamma rho/dt^2 (n* - n0)/n0.
-struct PpeSource {
+// source b = (1 - gamma) rho/dt div(u*) - gamma rho/dt^2 (n* - n0)/n0; and, in
+// the same loop over the neighbours, the length of the row PpeRowFill writes
+// (the unknowns within re_lap).
+struct PpeSourceAndRowCount {
   ParticleView v;
   Params p;
   real dt;
   real* rhs;
+  int* count;
   MPS_HD void operator()(int i) const {
     if (!is_unknown(v.kind[i], v.surface[i])) {
       rhs[i] = 0;
+      count[i] = 0;
       return;
     }
-    const real div = divergence(v.nb, p, i, v.vel);
+    const Vec3 ui = v.vel[i];
+    real div = 0;
+    int c = 0;
+    for_each_neighbor(v.nb, i, fmax(p.re_n, p.re_lap), [&](int j, Vec3 d, real r) {
+      if (r < p.re_n) div += divergence_term(ui, v.vel[j], d, r, p.re_n);
+      if (r < p.re_lap && is_unknown(v.kind[j], v.surface[j])) ++c;
+    });
+    div *= p.dim / p.n0_n;
     const real b = (1.0 - p.gamma) * p.density / dt * div -
                    p.gamma * p.density / (dt * dt) * (v.pnd[i] - p.n0_n) / p.n0_n;
     rhs[i] = -b;
+    count[i] = c;
   }
 };
 
 // Stage 4b: the PPE matrix, row by row (rows of all particles; a particle that is
 // not an unknown gets the identity row). Dummies take no part: Neumann-like.
-struct PpeRowCount {
-  ParticleView v;
-  Params p;
-  int* count;
-  MPS_HD void operator()(int i) const {
-    int c = 0;
-    if (is_unknown(v.kind[i], v.surface[i]))
-      for_each_neighbor(v.nb, i, p.re_lap, [&](int j, Vec3, real) {
-        if (is_unknown(v.kind[j], v.surface[j])) ++c;
-      });
-    count[i] = c;
-  }
-};
-
 struct PpeRowFill {
   ParticleView v;
   Params p;

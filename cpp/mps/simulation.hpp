@@ -243,8 +243,7 @@ class Simulation {
 
   void assemble_ppe(real dt) {
     const ParticleView v = view();
-    Exec::for_each(n_, PpeSource{v, p_, dt, rhs_.data()});
-    Exec::for_each(n_, PpeRowCount{v, p_, row_count_.data()});
+    Exec::for_each(n_, PpeSourceAndRowCount{v, p_, dt, rhs_.data(), row_count_.data()});
     Exec::exclusive_scan(row_count_.data(), row_ptr_.data(), n_);
     int nnz = 0;
     Exec::download(row_ptr_, &nnz, 1, n_);
