@@ -28,15 +28,18 @@ struct Cpu {
   // more than they do (the coarse multigrid levels are a few hundred cells).
   static constexpr int MIN_PARALLEL = 4096;
 
-  // Chunks of 512 items, handed out dynamically: the cell-sorted rows cost
-  // unevenly (dummy rows nothing, water rows their neighbours).
+  // Guided chunks (large first, down to 512 items): the cell-sorted rows cost
+  // unevenly (dummy rows nothing, water rows their neighbours), so static
+  // halves would leave a thread idle; and small dynamic chunks hand a thread
+  // other rows in each loop, so the solver's vectors are not in its cache
+  // (dambreak3d: PPE solve 75 ms per step with dynamic chunks of 512, 57-61 guided).
   template <class F>
   static void for_each(int n, const F& f) {
     if (n < MIN_PARALLEL) {  // not even a one-thread team: the W-cycle makes thousands of these calls
       for (int i = 0; i < n; ++i) f(i);
       return;
     }
-#pragma omp parallel for schedule(dynamic, 512)
+#pragma omp parallel for schedule(guided, 512)
     for (int i = 0; i < n; ++i) f(i);
   }
 

@@ -7,8 +7,28 @@
 #pragma once
 #include "neighbors/grid.hpp"
 #include "particles/kinds.hpp"
+#if defined(__SSE2__) && !defined(__CUDA_ARCH__)
+#include <emmintrin.h>
+#define MPS_SSE2_PICK 1
+#endif
 
 namespace mps {
+
+#ifdef MPS_SSE2_PICK
+// For each 4-bit mask: the positions of its set bits in order (then 0), and
+// their number. A group of four distances is then picked with one compare, one
+// table row and one store, without branches.
+struct PickTable {
+  alignas(16) int position[16][4];
+  int count[16];
+  constexpr PickTable() : position{}, count{} {
+    for (int m = 0; m < 16; ++m)
+      for (int b = 0; b < 4; ++b)
+        if (m >> b & 1) position[m][count[m]++] = b;
+  }
+};
+inline constexpr PickTable PICK_TABLE{};
+#endif
 
 MPS_HD_INLINE bool has_neighbor_list(std::uint8_t kind) { return kind == FLUID || kind == WALL; }
 
@@ -74,7 +94,8 @@ struct NeighborListFill {
 
   // Per chunk of a row of cells, the squared distances in single precision (a
   // loop the compiler vectorises), then the kept ones picked without branches
-  // (which are kept is random: branches would mispredict) and written. The radii
+  // (which are kept is random: branches would mispredict; with SSE2 four at a
+  // time, PickTable) and written, in one block where there is one radius. The radii
   // are widened by FLOAT_MARGIN cells, so the list is a superset of the
   // candidates and holds every one within near_radius among the near ones;
   // the stages test the exact distances.
@@ -90,25 +111,43 @@ struct NeighborListFill {
     for_each_cell_row(cells, i, [&](int jb, int je) {
       for (int j0 = jb; j0 < je; j0 += CHUNK) {
         const int m = je - j0 < CHUNK ? je - j0 : CHUNK;
-        float r2[CHUNK];
+        alignas(16) float r2[CHUNK + 4];
         for (int k = 0; k < m; ++k) {
           const float dx = xs[j0 + k] - xi, dy = ys[j0 + k] - yi, dz = zs[j0 + k] - zi;
           r2[k] = dx * dx + dy * dy + dz * dz;
         }
+        for (int k = m; k < ((m + 3) & ~3); ++k) r2[k] = far2;  // to whole groups of 4: never kept
         if (i >= j0 && i < j0 + m) r2[i - j0] = far2;  // not its own neighbour
-        int kept[CHUNK], n = 0;
+        alignas(16) int kept[CHUNK + 4];  // the kept candidates' j
+        int n = 0;
+#ifdef MPS_SSE2_PICK
+        const __m128 limit = _mm_set1_ps(far2);
+        for (int k = 0; k < m; k += 4) {
+          const int mask = _mm_movemask_ps(_mm_cmplt_ps(_mm_load_ps(r2 + k), limit));
+          const __m128i at = _mm_load_si128(reinterpret_cast<const __m128i*>(PICK_TABLE.position[mask]));
+          _mm_storeu_si128(reinterpret_cast<__m128i*>(kept + n), _mm_add_epi32(at, _mm_set1_epi32(j0 + k)));
+          n += PICK_TABLE.count[mask];
+        }
+#else
         for (int k = 0; k < m; ++k) {
-          kept[n] = k;
+          kept[n] = j0 + k;
           n += r2[k] < far2;
         }
-        for (int t = 0; t < n; ++t, ++c) {
-          if (c >= capacity) continue;  // overflowed: only counted
-          const int k = kept[t];
-          const bool near = r2[k] < near2;
-          slot[near ? a : b - 1] = j0 + k;
-          a += near;
-          b -= !near;
+#endif
+        const int room = c < capacity ? int(capacity - c) : 0;  // overflowed: only counted
+        const int put = n < room ? n : room;
+        if (near2 == far2) {  // one radius: every kept candidate is a near one
+          for (int t = 0; t < put; ++t) slot[a + t] = kept[t];
+          a += put;
+        } else {
+          for (int t = 0; t < put; ++t) {
+            const bool near = r2[kept[t] - j0] < near2;
+            slot[near ? a : b - 1] = kept[t];
+            a += near;
+            b -= !near;
+          }
         }
+        c += n;
       }
     });
     near_end[i] = int(a);
@@ -135,6 +174,14 @@ struct NeighborListFilter {
     int* const slot = index;
     long a = long(i) * capacity, b = a + capacity;
     const auto keep_from = [&](long kb, long ke) {
+      if (near2 == far2) {  // one radius: the kept ones are all near (and no branch is left)
+        for (long k = kb; k < ke; ++k) {
+          const int j = l.index[k];
+          slot[a] = j;
+          a += norm2(candidates.pos[j] - xi) < near2;
+        }
+        return;
+      }
       for (long k = kb; k < ke; ++k) {
         const int j = l.index[k];
         const real r2 = norm2(candidates.pos[j] - xi);
