@@ -103,6 +103,9 @@ struct Cuda {
     cuda_detail::for_each_kernel<<<(n + block - 1) / block, block>>>(n, f);
     cuda_check(cudaGetLastError(), "kernel launch");
   }
+  // The CPU backend's split of loops over its threads (cpu.hpp); a GPU needs none.
+  struct Split {};
+  static Split split_by_prefix(const int*, int) { return {}; }
   // Loops over a few costly items (blocks of rows): one thread each, as for_each.
   template <class F>
   static void for_each_block(int n, const F& f) {

@@ -263,6 +263,7 @@ class Simulation {
   }
 
   void solve_ppe() {
+    const auto rows = Exec::split_by_prefix(row_ptr_.data(), n_);  // CPU: each thread keeps its rows
     const CsrMatrix A = ppe_matrix();
     const real tol = p_.solver_tolerance;
     const int max_it = p_.solver_max_iterations;
