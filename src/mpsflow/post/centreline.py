@@ -99,9 +99,7 @@ def front(line: Centreline, pos: np.ndarray, density: np.ndarray, radius: float,
     """The largest centre-line coordinate reached by fluid that is not spray and
     has another fluid particle within `radius` (m)."""
     keep = density >= min_density
-    if np.any(keep):
-        pairs = cKDTree(pos).query_pairs(radius, output_type="ndarray")
-        accompanied = np.zeros(len(pos), bool)
-        accompanied[pairs.ravel()] = True
-        keep &= accompanied
+    if np.any(keep):  # the nearest other particle (the second nearest point) within radius
+        nearest, _ = cKDTree(pos).query(pos[keep], k=2, distance_upper_bound=radius)
+        keep[keep] = np.isfinite(nearest[:, 1])
     return float(line.coordinate(pos[keep]).max()) if np.any(keep) else float("nan")
