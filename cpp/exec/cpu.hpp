@@ -42,7 +42,7 @@ struct Cpu {
       const int ranges = int(split_.size()) - 1;
 #pragma omp parallel num_threads(ranges)
       for (int r = omp_get_thread_num(); r < ranges; r += omp_get_num_threads())
-        for (long i = split_[r]; i < split_[r + 1]; ++i) f(int(i));
+        for (long i = split_[r], end = split_[r + 1]; i < end; ++i) f(int(i));
       return;
     }
 #pragma omp parallel for schedule(dynamic, 512)
@@ -96,11 +96,8 @@ struct Cpu {
     {
       const int t = omp_get_thread_num(), m = omp_get_num_threads();
       T acc = init;
-      if (split) {  // split_by_prefix()'s ranges (a smaller team takes several)
-        for (int r = t; r < nt; r += m)
-          for (long i = split_[r]; i < split_[r + 1]; ++i) acc = op(acc, f(int(i)));
-      } else {
-        const long lo = long(n) * t / m, hi = long(n) * (t + 1) / m;
+      for (int r = t; r < nt; r += m) {  // split_by_prefix()'s ranges, else equal ones; a smaller team takes several
+        const long lo = split ? split_[r] : long(n) * r / nt, hi = split ? split_[r + 1] : long(n) * (r + 1) / nt;
         for (long i = lo; i < hi; ++i) acc = op(acc, f(int(i)));
       }
       part[t] = acc;
