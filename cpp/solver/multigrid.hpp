@@ -125,12 +125,28 @@ struct StencilNeighbors {
 };
 
 // ---- Galerkin products ----
+// Each particle's cell coordinates, packed in 21 bits each, decoded once per
+// set-up: the Galerkin product below then needs no division per matrix entry.
+MPS_HD_INLINE std::uint64_t pack_coords(int x, int y, int z) {
+  return std::uint64_t(x) | std::uint64_t(y) << 21 | std::uint64_t(z) << 42;
+}
+MPS_HD_INLINE int coord(std::uint64_t packed, int axis) { return int(packed >> (21 * axis) & 0x1FFFFF); }
+struct ParticleCellCoords {
+  CellBox box;
+  const std::uint32_t* key;
+  std::uint64_t* coords;
+  MPS_HD void operator()(int i) const {
+    int x, y, z;
+    box.coords(int(key[i]), x, y, z);
+    coords[i] = pack_coords(x, y, z);
+  }
+};
 // Level 1 row k: the particle matrix summed over the unknown rows of cell k and
 // the columns of each neighbouring cell.
 struct GalerkinFromParticles {
   CsrMatrix A;
   const int* cell_offset;
-  const std::uint32_t* key;
+  const std::uint64_t* coords;  // ParticleCellCoords
   const std::uint8_t* unknown;
   CellBox box;
   const int* active;
@@ -145,10 +161,9 @@ struct GalerkinFromParticles {
       if (!unknown[i]) continue;
       s[CENTRE] += A.diag[i];
       for (int e = A.row_ptr[i]; e < A.row_ptr[i + 1]; ++e) {
-        int jx, jy, jz;
-        box.coords(int(key[A.col[e]]), jx, jy, jz);
+        const std::uint64_t j = coords[A.col[e]];
         // Neighbours lie in adjacent cells (grid.hpp); the test only guards.
-        const int dx = jx - cx, dy = jy - cy, dz = jz - cz;
+        const int dx = coord(j, 0) - cx, dy = coord(j, 1) - cy, dz = coord(j, 2) - cz;
         if (dx >= -1 && dx <= 1 && dy >= -1 && dy <= 1 && dz >= -1 && dz <= 1) s[slot(dx, dy, dz)] += A.val[e];
       }
     }
@@ -261,6 +276,18 @@ struct ParticleJacobi {
     z[i] = start ? dz : z[i] + dz;
   }
 };
+// The post-smoothing sweep into a new vector: z = y + omega (r - A y) / diag
+// (one pass instead of a residual and a sweep).
+struct SmoothFrom {
+  CsrMatrix A;
+  const real *r, *y;
+  real omega;
+  real* z;
+  MPS_HD void operator()(int i) const {
+    const real t = r[i] - pcg_detail::row_product(A, i, y);
+    z[i] = y[i] + omega * t / A.diag[i];
+  }
+};
 struct RestrictFromParticles {
   const int* cell_offset;
   const std::uint8_t* unknown;
@@ -311,7 +338,9 @@ class Multigrid {
     cell_offset_ = cell_offset;
     key_ = key;
     unknown_ = unknown;
-    if (int(t0_.size()) < n) t0_.resize(n);
+    if (int(t0_.size()) < n) {
+      t0_.resize(n); y0_.resize(n);
+    }
     int depth = 0;
     for (CellBox b = box;; b = b.coarsened()) {
       if (int(levels_.size()) <= depth) levels_.emplace_back();
@@ -334,8 +363,12 @@ class Multigrid {
       }
       Exec::for_each(b.cells(), CompactCells{L.flag.data(), L.position.data(), L.index.data(), L.active.data()});
       Exec::for_each(L.m, StencilNeighbors{b, L.active.data(), L.index.data(), L.nb.data()});
-      if (depth == 0)
-        Exec::for_each(L.m, GalerkinFromParticles{A, cell_offset, key, unknown, b, L.active.data(), L.a.data()});
+      if (depth == 0) {
+        if (int(coords_.size()) < n) coords_.resize(n);
+        Exec::for_each(n, ParticleCellCoords{b, key, coords_.data()});
+        Exec::for_each(L.m, GalerkinFromParticles{A, cell_offset, coords_.data(), unknown, b, L.active.data(),
+                                                  L.a.data()});
+      }
       else
         Exec::for_each(L.m, GalerkinCoarsen{view(depth - 1), b, L.active.data(), L.a.data()});
       ++depth;
@@ -350,17 +383,17 @@ class Multigrid {
   // z = M^-1 r: one W-cycle.
   void apply(const real* r, real* z) {
     using namespace mg_detail;
-    real* t = t0_.data();
+    // y: the pre-smoothed and coarse-corrected iterate; t: residuals.
+    real *y = y0_.data(), *t = t0_.data();
     Level& L = levels_[0];
-    Exec::for_each(n_, ParticleJacobi{A_.diag, r, OMEGA, true, z});
+    Exec::for_each(n_, ParticleJacobi{A_.diag, r, OMEGA, true, y});
     if (L.m > 0) {
-      Exec::for_each(n_, pcg_detail::Residual{A_, r, z, t});
+      Exec::for_each(n_, pcg_detail::Residual{A_, r, y, t});
       Exec::for_each(L.m, RestrictFromParticles{cell_offset_, unknown_, L.active.data(), t, L.r.data()});
       correct_level(0);
-      Exec::for_each(n_, ProlongToParticles{key_, unknown_, L.index.data(), L.z.data(), SCALE, z});
+      Exec::for_each(n_, ProlongToParticles{key_, unknown_, L.index.data(), L.z.data(), SCALE, y});
     }
-    Exec::for_each(n_, pcg_detail::Residual{A_, r, z, t});
-    Exec::for_each(n_, ParticleJacobi{A_.diag, t, OMEGA, false, z});
+    Exec::for_each(n_, SmoothFrom{A_, r, y, OMEGA, z});
   }
 
  private:
@@ -426,7 +459,8 @@ class Multigrid {
   const int* cell_offset_ = nullptr;
   const std::uint32_t* key_ = nullptr;
   const std::uint8_t* unknown_ = nullptr;
-  vec<real> t0_;
+  vec<real> t0_, y0_;
+  vec<std::uint64_t> coords_;
   std::vector<Level> levels_;
 };
 

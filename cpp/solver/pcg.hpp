@@ -106,6 +106,18 @@ struct Dot {
   const real *u, *v;
   MPS_HD real operator()(int i) const { return u[i] * v[i]; }
 };
+// q = A p, reduced to p.q in the same pass (q_i is written once per i, also if
+// a backend should evaluate an item twice).
+struct SpMVDot {
+  CsrMatrix A;
+  const real* p;
+  real* q;
+  MPS_HD real operator()(int i) const {
+    const real qi = row_product(A, i, p);
+    q[i] = qi;
+    return p[i] * qi;
+  }
+};
 // x += alpha p; r -= alpha q
 struct Update {
   const real *p, *q;
@@ -164,8 +176,7 @@ class Pcg {
     Pair rz = Exec::reduce(n, Pair{0, 0}, DotRZ{r, z}, AddPair{});
     const real stop = tol * tol * bb;
     while (rz.a > stop && info.iterations < max_iter) {
-      Exec::for_each(n, SpMV{A, p, q});
-      const real pq = Exec::reduce(n, real(0), Dot{p, q}, Add{});
+      const real pq = Exec::reduce(n, real(0), SpMVDot{A, p, q}, Add{});
       Exec::for_each(n, Update{p, q, rz.b / pq, x, r});
       precondition(r, z);
       const Pair next = Exec::reduce(n, Pair{0, 0}, DotRZ{r, z}, AddPair{});
