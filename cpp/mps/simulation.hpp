@@ -269,7 +269,7 @@ class Simulation {
     const int max_it = p_.solver_max_iterations;
     const SolveInfo s =
         p_.preconditioner.kind == PRECOND_MULTIGRID
-            ? pcg_.solve_with(A, rhs_.data(), pressure_.data(), n_, tol, max_it, [&](const real* r, real* z) { mg_.apply(r, z); })
+            ? pcg_.solve_with(A, rhs_.data(), pressure_.data(), n_, tol, max_it, [&](const real* r, real* z) { return mg_.apply(r, z); })
             : pcg_.solve(A, rhs_.data(), pressure_.data(), n_, tol, max_it, p_.preconditioner);
     info_.ppe_iterations = s.iterations;
     info_.ppe_residual = s.residual;

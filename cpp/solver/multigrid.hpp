@@ -277,15 +277,17 @@ struct ParticleJacobi {
   }
 };
 // The post-smoothing sweep into a new vector: z = y + omega (r - A y) / diag
-// (one pass instead of a residual and a sweep).
+// (one pass instead of a residual and a sweep), reduced to (r.r, r.z) for CG.
 struct SmoothFrom {
   CsrMatrix A;
   const real *r, *y;
   real omega;
   real* z;
-  MPS_HD void operator()(int i) const {
+  MPS_HD pcg_detail::Pair operator()(int i) const {
     const real t = r[i] - pcg_detail::row_product(A, i, y);
-    z[i] = y[i] + omega * t / A.diag[i];
+    const real zi = y[i] + omega * t / A.diag[i];
+    z[i] = zi;
+    return {r[i] * r[i], r[i] * zi};
   }
 };
 // The residual r - A y restricted to level 1, without storing it: the first
@@ -384,8 +386,8 @@ class Multigrid {
   // Levels including the particle level.
   int levels() const { return depth_ + 1; }
 
-  // z = M^-1 r: one W-cycle.
-  void apply(const real* r, real* z) {
+  // z = M^-1 r: one W-cycle; returns (r.r, r.z).
+  pcg_detail::Pair apply(const real* r, real* z) {
     using namespace mg_detail;
     real* y = y0_.data();  // the pre-smoothed, then coarse-corrected iterate
     Level& L = levels_[0];
@@ -395,7 +397,7 @@ class Multigrid {
       correct_level(0);
       Exec::for_each(n_, ProlongToParticles{key_, unknown_, L.index.data(), L.z.data(), SCALE, y});
     }
-    Exec::for_each(n_, SmoothFrom{A_, r, y, OMEGA, z});
+    return Exec::reduce(n_, pcg_detail::Pair{0, 0}, SmoothFrom{A_, r, y, OMEGA, z}, pcg_detail::AddPair{});
   }
 
  private:

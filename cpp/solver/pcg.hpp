@@ -152,10 +152,14 @@ class Pcg {
   // With one of the preconditioners above.
   SolveInfo solve(const CsrMatrix& A, const real* b, real* x, int n, real tol, int max_iter,
                   const PreconditionerChoice& pc = {}) {
-    return solve_with(A, b, x, n, tol, max_iter, [&](const real* r, real* z) { precondition(A, r, z, n, pc); });
+    return solve_with(A, b, x, n, tol, max_iter, [&](const real* r, real* z) {
+      precondition(A, r, z, n, pc);
+      return Exec::reduce(n, pcg_detail::Pair{0, 0}, pcg_detail::DotRZ{r, z}, pcg_detail::AddPair{});
+    });
   }
 
-  // With z = M^-1 r given by precondition(r, z) (e.g. multigrid.hpp).
+  // With z = M^-1 r given by precondition(r, z), which returns (r.r, r.z) (so
+  // that a preconditioner can reduce them in its last pass: multigrid.hpp).
   template <class Precondition>
   SolveInfo solve_with(const CsrMatrix& A, const real* b, real* x, int n, real tol, int max_iter,
                   Precondition&& precondition) {
@@ -171,15 +175,13 @@ class Pcg {
       return info;
     }
     Exec::for_each(n, Residual{A, b, x, r});
-    precondition(r, z);
+    Pair rz = precondition(r, z);
     Exec::for_each(n, CopyArray<real>{z, p});
-    Pair rz = Exec::reduce(n, Pair{0, 0}, DotRZ{r, z}, AddPair{});
     const real stop = tol * tol * bb;
     while (rz.a > stop && info.iterations < max_iter) {
       const real pq = Exec::reduce(n, real(0), SpMVDot{A, p, q}, Add{});
       Exec::for_each(n, Update{p, q, rz.b / pq, x, r});
-      precondition(r, z);
-      const Pair next = Exec::reduce(n, Pair{0, 0}, DotRZ{r, z}, AddPair{});
+      const Pair next = precondition(r, z);
       Exec::for_each(n, Direction{z, next.b / rz.b, p});
       rz = next;
       ++info.iterations;
