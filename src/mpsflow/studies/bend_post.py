@@ -66,7 +66,7 @@ def profiles(lv: Level, times) -> dict:
         _profile_axes(ax, lv.geom, s)
         ax.plot(s, cols[f"surface_m_{_tag(t)}"], "b-", lw=1.3, label="free surface")
         ax.set_title(f"t = {snap_times[t]:.3g} s")
-        ax.legend(loc="upper right", fontsize=8)
+        ax.legend(loc="lower left", fontsize=8)
     axs[-1, 0].set_xlabel("centre-line coordinate s [m] (0: reservoir back wall, 9.725: channel end wall)")
     png = save(fig, lv.folder / "profile.png",
                f"Free-surface elevation along the channel centre line, {lv.label}. Elevation = height of the highest "
@@ -288,7 +288,7 @@ def compare_levels(folders: dict, out: Path, times) -> dict:
             ax.plot(data["s_m"], data[f"surface_m_{_tag(t)}"], lw=1.2,
                     label=f"water level {lvl:g} m")
         ax.set_title(f"t = {t:g} s")
-        ax.legend(fontsize=8, loc="upper right")
+        ax.legend(fontsize=8, loc="lower left")
     axs[-1, 0].set_xlabel("centre-line coordinate s [m]")
     profiles_png = save(fig, out / "profiles.png",
                         f"Free-surface elevation along the centre line for each initial water level, {res} "
