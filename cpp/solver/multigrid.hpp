@@ -290,24 +290,18 @@ struct SmoothFrom {
     return {r[i] * r[i], r[i] * zi};
   }
 };
-// The residual r - A y restricted to level 1, without storing it: the first
-// row of each active cell sums its cell's unknown rows (a loop over the rows, so
-// that the solve's row split applies; the other rows do nothing).
-struct RestrictResidual {
-  CsrMatrix A;
+struct RestrictFromParticles {
   const int* cell_offset;
-  const std::uint32_t* key;
   const std::uint8_t* unknown;
-  const int* index;  // of level 1
-  const real *r, *y;
+  const int* active;
+  const real* t;
   real* rc;
-  MPS_HD void operator()(int i) const {
-    const int c = int(key[i]);
-    if (i != cell_offset[c] || index[c] < 0) return;
+  MPS_HD void operator()(int k) const {
+    const int c = active[k];
     real s = 0;
-    for (int j = i; j < cell_offset[c + 1]; ++j)
-      if (unknown[j]) s += r[j] - pcg_detail::row_product(A, j, y);
-    rc[index[c]] = s;
+    for (int i = cell_offset[c]; i < cell_offset[c + 1]; ++i)
+      if (unknown[i]) s += t[i];
+    rc[k] = s;
   }
 };
 struct ProlongToParticles {
@@ -346,7 +340,9 @@ class Multigrid {
     cell_offset_ = cell_offset;
     key_ = key;
     unknown_ = unknown;
-    if (int(y0_.size()) < n) y0_.resize(n);
+    if (int(y0_.size()) < n) {
+      y0_.resize(n); t0_.resize(n);
+    }
     int depth = 0;
     for (CellBox b = box;; b = b.coarsened()) {
       if (int(levels_.size()) <= depth) levels_.emplace_back();
@@ -389,11 +385,13 @@ class Multigrid {
   // z = M^-1 r: one W-cycle; returns (r.r, r.z).
   pcg_detail::Pair apply(const real* r, real* z) {
     using namespace mg_detail;
-    real* y = y0_.data();  // the pre-smoothed, then coarse-corrected iterate
+    // y: the pre-smoothed, then coarse-corrected iterate; t: its residual.
+    real *y = y0_.data(), *t = t0_.data();
     Level& L = levels_[0];
     Exec::for_each(n_, ParticleJacobi{A_.diag, r, OMEGA, true, y});
     if (L.m > 0) {
-      Exec::for_each(n_, RestrictResidual{A_, cell_offset_, key_, unknown_, L.index.data(), r, y, L.r.data()});
+      Exec::for_each(n_, pcg_detail::Residual{A_, r, y, t});
+      Exec::for_each(L.m, RestrictFromParticles{cell_offset_, unknown_, L.active.data(), t, L.r.data()});
       correct_level(0);
       Exec::for_each(n_, ProlongToParticles{key_, unknown_, L.index.data(), L.z.data(), SCALE, y});
     }
@@ -463,7 +461,7 @@ class Multigrid {
   const int* cell_offset_ = nullptr;
   const std::uint32_t* key_ = nullptr;
   const std::uint8_t* unknown_ = nullptr;
-  vec<real> y0_;
+  vec<real> y0_, t0_;
   vec<std::uint64_t> coords_;
   std::vector<Level> levels_;
 };
