@@ -29,9 +29,15 @@ def test_hydrostatic_2d():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="known: in 3D the top layer, supported by only half of the pressure "
-                   "gradient it needs (P = 0 on the surface), sinks 0.4 l0 into the layer below; the pressure "
-                   "3.5 l0 below the surface is then 7-9 % low (docs/validation.md); the assertion stays so "
-                   "that a fix shows up")
 def test_hydrostatic_3d():
     check(quick(3))
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="known: with the reference paper's number density in the source term "
+                   "the 3D lattice melts into a denser packing that this weight does not see; the water compacts "
+                   "and the pressure 3.5 l0 below the surface is 6-9 % low (docs/validation.md). The assertion "
+                   "stays so that the default's reason shows")
+def test_hydrostatic_3d_with_the_papers_number_density_source():
+    st = SETUPS[(3, True)]
+    check(settle_and_average(st.case, [*st.overrides, "mps.source_density=number_density"], st.t_settle, st.t_end))

@@ -15,10 +15,10 @@ from mpsflow.model import build_model, make_solver
 L0 = 0.01
 
 
-def lattice_solver(dim: int):
+def lattice_solver(dim: int, mps: str = ""):
     n = 14 if dim == 2 else 10  # particles per axis; the centre is far from every edge
     hi = ", ".join([f"{n * L0}"] * dim)
-    body = f"[[fluid_block]]\nmin = [{', '.join(['0.0'] * dim)}]\nmax = [{hi}]\n"
+    body = f"[[fluid_block]]\nmin = [{', '.join(['0.0'] * dim)}]\nmax = [{hi}]\n" + mps
     model = build_model(loads_case(case_text(body, dim, spacing=L0)).raw)
     solver = make_solver(model, threads=2)
     pos = solver.positions()
@@ -36,6 +36,17 @@ def test_number_density_of_interior_particle_is_n0(dim):
     model, solver, _, interior = lattice_solver(dim)
     n = solver.number_densities()[interior]
     np.testing.assert_allclose(n, model.lattice["n0_n"], rtol=1e-12)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_source_concentration_of_interior_particle_is_one(dim):
+    # The pressure source's density term is C - 1 (the default in 3D): zero on the ideal lattice.
+    model, solver, pos, _ = lattice_solver(dim, '[mps]\nsource_density = "concentration"\n')
+    assert model.params.re_c == pytest.approx(2.6 * L0)  # the default support
+    x = pos[:, :dim]
+    deep = np.min(np.minimum(x, x.max(axis=0) - x), axis=1) >= model.params.re_c - 1e-9
+    assert deep.sum() >= 4
+    np.testing.assert_allclose(solver.concentrations()[deep], 1.0, rtol=1e-12)
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -63,7 +74,7 @@ def test_laplacian_gradient_divergence_on_lattice(dim):
 @pytest.mark.parametrize("dim", [2, 3])
 def test_lattice_constants_match_a_direct_sum(dim):
     from mpsflow import _core
-    k = _core.lattice_constants(dim, L0, 2.1 * L0, 3.1 * L0)
+    k = _core.lattice_constants(dim, L0, 2.1 * L0, 3.1 * L0, 0.0)
     m = 4
     rng = np.arange(-m, m + 1)
     grid = np.stack(np.meshgrid(*[rng] * dim, indexing="ij"), -1).reshape(-1, dim) * L0

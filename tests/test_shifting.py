@@ -48,11 +48,13 @@ def test_the_check_finds_the_flipping_without_shifting():
 
 @pytest.mark.parametrize("dim", [2, 3])
 def test_concentration_of_the_ideal_lattice(dim):
-    # C0, the Wendland sum over the ideal lattice that normalises C, from a direct sum.
-    l0, re = 0.01, 0.021
-    k = _core.lattice_constants(dim, l0, re, 0.021)
+    # The Wendland sums over the ideal lattice that normalise the shifting's C (within re_n)
+    # and the pressure source's C (within re_c), from direct sums.
+    l0, re, re_c = 0.01, 0.021, 0.026
+    k = _core.lattice_constants(dim, l0, re, 0.021, re_c)
     g = np.arange(-3, 4)
     pts = np.array(np.meshgrid(*[g] * dim)).reshape(dim, -1).T * l0
     r = np.linalg.norm(pts, axis=1)
-    q = r[(r > 0) & (r < re)] / re
-    assert k["c0"] == pytest.approx(np.sum((1 - q) ** 4 * (1 + 4 * q)), rel=1e-12)
+    for key, radius in (("c0", re), ("c0_source", re_c)):
+        q = r[(r > 0) & (r < radius)] / radius
+        assert k[key] == pytest.approx(np.sum((1 - q) ** 4 * (1 + 4 * q)), rel=1e-12)

@@ -19,8 +19,8 @@ from mpsflow.validation.hydrostatic import ERROR_BOUND, SETUPS, relative_error, 
 
 THREADS = os.environ.get("MPSFLOW_TEST_THREADS", "2")
 # Metrics the solver fails at the quick size today (docs/validation.md, "mpsflow validate").
-KNOWN_FAILURES = {("hydrostatic", "pressure_error_3d"), ("dambreak2d", "residual_height_error_shifted"),
-                  ("dambreak2d", "ko_front_outside_band"), ("lobovsky", "sensor2_peak")}
+KNOWN_FAILURES = {("dambreak2d", "residual_height_error_shifted"), ("dambreak2d", "ko_front_outside_band"),
+                  ("lobovsky", "sensor2_peak")}
 
 
 def validate(out, *args):
@@ -65,11 +65,10 @@ def test_exit_status_follows_the_metrics(suite):
 def test_quick_metrics_the_solver_meets(suite):
     out, _ = suite
     hydro, dam, lob = metrics(out, "hydrostatic"), metrics(out, "dambreak2d"), metrics(out, "lobovsky")
-    assert hydro["pressure_error_2d"]["value"] <= 0.03
     for dim in (2, 3):
+        assert hydro[f"pressure_error_{dim}d"]["value"] <= 0.03
         assert hydro[f"surface_deviation_{dim}d"]["value"] <= 0.5
         assert hydro[f"fluid_contained_{dim}d"]["passed"]
-    assert hydro["pressure_error_3d"]["value"] > 0.03  # known (docs/validation.md): the metric tells the truth
     assert dam["front_error_shifted"]["value"] <= 0.10
     assert lob["sensor2_peak_time_error"]["value"] <= 0.1
     conv = metrics(out, "convergence")

@@ -92,6 +92,7 @@ NB_MODULE(_core, m) {
           })
       .def_rw("re_n", &Params::re_n)
       .def_rw("re_lap", &Params::re_lap)
+      .def_rw("re_c", &Params::re_c)
       .def_rw("gamma", &Params::gamma)
       .def_rw("beta_low", &Params::beta_low)
       .def_rw("beta_high", &Params::beta_high)
@@ -126,14 +127,15 @@ NB_MODULE(_core, m) {
       .def_prop_ro("num_cells", &Grid::num_cells)
       .def_ro("h", &Grid::h);
 
-  m.def("lattice_constants", [](int dim, double l0, double re_n, double re_lap) {
-    const LatticeConstants k = lattice_constants(dim, l0, re_n, re_lap);
+  m.def("lattice_constants", [](int dim, double l0, double re_n, double re_lap, double re_c) {
+    const LatticeConstants k = lattice_constants(dim, l0, re_n, re_lap, re_c);
     nb::dict d;
     d["n0_n"] = k.n0_n;
     d["n0_lap"] = k.n0_lap;
     d["lambda0"] = k.lambda0;
     d["f0"] = k.f0;
     d["c0"] = k.c0;
+    d["c0_source"] = k.c0_source;
     return d;
   });
   m.def("weight", &weight, "r"_a, "re"_a);
@@ -155,6 +157,7 @@ NB_MODULE(_core, m) {
       .def("velocities", [](Solver& s) { return to_numpy(s.velocities(), 3); })
       .def("pressures", [](Solver& s) { return to_numpy(s.pressures()); })
       .def("number_densities", [](Solver& s) { return to_numpy(s.number_densities()); })
+      .def("concentrations", [](Solver& s) { return to_numpy(s.concentrations()); })
       .def("kinds", [](Solver& s) { return to_numpy(s.kinds()); })
       .def("surface_flags", [](Solver& s) { return to_numpy(s.surface_flags()); })
       .def("ids", [](Solver& s) { return to_numpy(s.ids()); })

@@ -19,6 +19,7 @@ class Solver {
   virtual std::vector<Vec3> velocities() const = 0;
   virtual std::vector<real> pressures() const = 0;
   virtual std::vector<real> number_densities() const = 0;
+  virtual std::vector<real> concentrations() const = 0;
   virtual std::vector<std::uint8_t> kinds() const = 0;
   virtual std::vector<std::uint8_t> surface_flags() const = 0;
   virtual std::vector<int> ids() const = 0;
@@ -47,6 +48,7 @@ class SolverOn final : public Solver {
   std::vector<Vec3> velocities() const override { return sim_.velocities(); }
   std::vector<real> pressures() const override { return sim_.pressures(); }
   std::vector<real> number_densities() const override { return sim_.number_densities(); }
+  std::vector<real> concentrations() const override { return sim_.concentrations(); }
   std::vector<std::uint8_t> kinds() const override { return sim_.kinds(); }
   std::vector<std::uint8_t> surface_flags() const override { return sim_.surface_flags(); }
   std::vector<int> ids() const override { return sim_.ids(); }

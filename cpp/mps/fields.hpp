@@ -12,6 +12,7 @@ struct ParticleView {
   const Vec3* vel;
   const real* pressure;
   const real* pnd;            // number density at the current positions
+  const real* conc;           // Wendland concentration within re_c (only when re_c > 0)
   const std::uint8_t* kind;
   const std::uint8_t* surface;
 };

@@ -123,17 +123,26 @@ struct ApplyVelocityChange {
   }
 };
 
-// Stage 2: n_i = sum_j W(r_ij) over every kind of neighbour.
+// Stage 2: n_i = sum_j W(r_ij) over every kind of neighbour; with re_c > 0, in
+// the same loop, the Wendland concentration C_i = sum_j W_C(r_ij; re_c) / C0 of
+// the PND source term. The paper's weight, steep near r = 0, sums to n0 also
+// over a melted, denser 3D packing, so its source term lets still water compact
+// (docs/validation.md); the smooth, wider concentration sees that compaction.
 struct NumberDensity {
   NeighborView nb;
   const std::uint8_t* kind;
-  real re;
+  real re, re_c, c0;
   real* pnd;
+  real* conc;
   MPS_HD void operator()(int i) const {
-    real s = 0;
+    real s = 0, c = 0;
     if (kind[i] != DUMMY)
-      for_each_neighbor(nb, i, re, [&](int, Vec3, real r) { s += weight(r, re); });
+      for_each_neighbor(nb, i, fmax(re, re_c), [&](int, Vec3, real r) {
+        s += weight(r, re);
+        c += wendland(r, re_c);
+      });
     pnd[i] = s;
+    if (re_c > 0) conc[i] = c / c0;
   }
 };
 
@@ -178,7 +187,8 @@ struct FreeSurface {
 };
 
 // Stage 4a: right-hand side of -lap(P) + (rho c / dt^2) P = -b, with the mixed
-// source b = (1 - gamma) rho/dt div(u*) - gamma rho/dt^2 (n* - n0)/n0; and, in
+// source b = (1 - gamma) rho/dt div(u*) - gamma rho/dt^2 (C* - 1) (or the
+// paper's (n* - n0)/n0: mps.source_density); and, in
 // the same loop over the neighbours, the length of the row PpeRowFill writes
 // (the unknowns within re_lap).
 struct PpeSourceAndRowCount {
@@ -201,8 +211,11 @@ struct PpeSourceAndRowCount {
       if (r < p.re_lap && is_unknown(v.kind[j], v.surface[j])) ++c;
     });
     div *= p.dim / p.n0_n;
-    const real b = (1.0 - p.gamma) * p.density / dt * div -
-                   p.gamma * p.density / (dt * dt) * (v.pnd[i] - p.n0_n) / p.n0_n;
+    // The density deviation as dev / ref: the concentration's (C* - 1) / 1, or the
+    // paper's (n* - n0) / n0 (evaluated as before the concentration existed).
+    const bool by_c = p.re_c > 0;
+    const real dev = by_c ? v.conc[i] - 1.0 : v.pnd[i] - p.n0_n, ref = by_c ? 1.0 : p.n0_n;
+    const real b = (1.0 - p.gamma) * p.density / dt * div - p.gamma * p.density / (dt * dt) * dev / ref;
     rhs[i] = -b;
     count[i] = c;
   }

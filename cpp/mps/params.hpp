@@ -15,6 +15,7 @@ struct Params {
   Vec3 gravity{0.0, -9.81, 0.0};
   real re_n = 0.021;    // number density, gradient, divergence, free surface
   real re_lap = 0.031;  // Laplacian (viscosity, pressure Poisson equation)
+  real re_c = 0;        // support of the PND source's Wendland concentration (0: the paper's number density)
   real gamma = 0.01;    // weight of the PND term in the mixed PPE source
   real beta_low = 0.80, beta_high = 0.97, alpha = 0.9;  // free-surface rule
   int gradient = GRADIENT_SYMMETRIC;
@@ -30,7 +31,12 @@ struct Params {
   real shifting = 0.0;  // particle shifting coefficient A (0: off)
   real skin = 0.0;  // extra cell size beyond re; re-bin when 2 * max displacement > skin
   // Computed once from the ideal lattice (see lattice.hpp).
-  real n0_n = 0, n0_lap = 0, lambda0 = 0, f0 = 0, c0 = 0;  // c0: Wendland lattice sum (shifting)
+  real n0_n = 0, n0_lap = 0, lambda0 = 0, f0 = 0;
+  real c0 = 0;         // Wendland lattice sum within re_n (shifting)
+  real c0_source = 0;  // Wendland lattice sum within re_c (PND source)
 };
+
+// The largest radius any stage searches: the neighbour grid's cells and lists cover it.
+inline real largest_radius(const Params& p) { return fmax(fmax(p.re_n, p.re_lap), p.re_c); }
 
 }  // namespace mps

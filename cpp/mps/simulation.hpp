@@ -102,7 +102,7 @@ class Simulation {
   // courant <= 0: fixed dt = dt_max; else dt = min(dt_max, courant l0 / max speed).
   Simulation(const Params& params, const Grid& grid, const InitialState& s, real dt_max, real courant)
       : p_(params), grid_(grid), dt_max_(dt_max), courant_(courant) {
-    if (grid_.h < (std::fmax(p_.re_n, p_.re_lap) + p_.skin) * (1 - 1e-12))
+    if (grid_.h < (largest_radius(p_) + p_.skin) * (1 - 1e-12))
       throw std::invalid_argument("grid cell size is smaller than the largest influence radius plus the skin");
     n_ = int(s.pos.size());
     upload(pos_, s.pos);
@@ -111,6 +111,7 @@ class Simulation {
     upload(kind_, s.kind);
     upload(id_, s.id);
     for (auto* v : {&pnd_, &rhs_, &diag_, &tmp_real_}) v->resize(n_);
+    if (p_.re_c > 0) conc_.resize(n_);
     for (auto* v : {&vel_star_, &tmp_vec_, &pos_binned_}) v->resize(n_);
     surface_.resize(n_);
     tmp_u8_.resize(n_);
@@ -157,7 +158,7 @@ class Simulation {
   // and the correction (positions fixed): they then loop over about 1/1.5 of
   // the candidates, and every distance test passes (no mispredicted branches).
   void exact_neighbors() {
-    const real near = p_.re_n, far = std::fmax(p_.re_n, p_.re_lap);
+    const real near = p_.re_n, far = largest_radius(p_);
     const long cap = candidates_.capacity;
     if (exact_index_.size() < std::size_t(n_) * cap) exact_index_.resize(std::size_t(n_) * cap);
     Exec::for_each(n_, NeighborListFilter{neighbors(), near, far, cap, exact_near_end_.data(), exact_far_begin_.data(),
@@ -195,7 +196,7 @@ class Simulation {
   }
 
   void build_neighbor_list() {
-    const real near = p_.re_n + p_.skin, far = std::fmax(p_.re_n, p_.re_lap) + p_.skin;
+    const real near = p_.re_n + p_.skin, far = largest_radius(p_) + p_.skin;
     const float *fx = nullptr, *fy = nullptr, *fz = nullptr;
     if (Exec::vector_cell_scan && std::max({grid_.nx, grid_.ny, grid_.nz}) <= NeighborListFill::FLOAT_CELLS) {
       if (int(float_pos_.size()) < 3 * n_) float_pos_.resize(3 * std::size_t(n_));
@@ -233,7 +234,8 @@ class Simulation {
   }
 
   void number_density() {
-    Exec::for_each(n_, NumberDensity{neighbors(), kind_.data(), p_.re_n, pnd_.data()});
+    Exec::for_each(n_, NumberDensity{neighbors(), kind_.data(), p_.re_n, p_.re_c, p_.c0_source, pnd_.data(),
+                                     conc_.data()});
   }
 
   void free_surface() {
@@ -334,6 +336,8 @@ class Simulation {
   std::vector<Vec3> velocities() const { return host_copy(vel_); }
   std::vector<real> pressures() const { return host_copy(pressure_); }
   std::vector<real> number_densities() const { return host_copy(pnd_); }
+  // The PND source's Wendland concentration C (1 on the ideal lattice); empty when re_c = 0.
+  std::vector<real> concentrations() const { return p_.re_c > 0 ? host_copy(conc_) : std::vector<real>{}; }
   std::vector<std::uint8_t> kinds() const { return host_copy(kind_); }
   std::vector<std::uint8_t> surface_flags() const { return host_copy(surface_); }
   std::vector<int> ids() const { return host_copy(id_); }
@@ -418,7 +422,8 @@ class Simulation {
     return v;
   }
   ParticleView view() const {
-    return ParticleView{neighbors(), vel_.data(), pressure_.data(), pnd_.data(), kind_.data(), surface_.data()};
+    return ParticleView{neighbors(), vel_.data(), pressure_.data(), pnd_.data(), conc_.data(), kind_.data(),
+                        surface_.data()};
   }
 
   Params p_;
@@ -426,7 +431,7 @@ class Simulation {
   real dt_max_, courant_;
   int n_ = 0;
   vec<Vec3> pos_, vel_, vel_star_, tmp_vec_, pos_binned_;
-  vec<real> pressure_, pnd_, rhs_, diag_, tmp_real_;
+  vec<real> pressure_, pnd_, conc_, rhs_, diag_, tmp_real_;
   vec<matrix_real> val_;
   vec<float> float_pos_;  // FloatPositions of the last binning (CPU)
   vec<std::uint8_t> kind_, surface_, tmp_u8_, unknown_;  // unknown_: rows the multigrid aggregates

@@ -52,6 +52,11 @@ NAME_RE = r"[A-Za-z0-9_.-]+"
 OUTPUT_FIELDS = ("velocity", "pressure", "number_density", "kind", "surface", "id")
 FACES = ("-x", "+x", "-y", "+y", "-z", "+z")  # +-z only exist in 3D
 
+# The source term's density by dimension (docs/validation.md, "The source term's density"): the
+# melted 3D lattice compacts unseen by the paper's number density; the 2D lattice keeps its layers,
+# and there the paper's form gives the smaller error at fine resolution.
+DEFAULT_SOURCE_DENSITY = {2: "number_density", 3: "concentration"}
+
 SCHEMA: dict[str, dict[str, Field]] = {
     "case": {
         "name": F("str", required=True, pattern=NAME_RE, doc="Case name (used in output file names)."),
@@ -83,8 +88,20 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "re_laplacian": F("float", 2.1, "Effective radius for the Laplacian (viscosity and the pressure "
                           "equation); 2.1 is as accurate as 3.1 on every validation case and 3.5× cheaper in "
                           "3D (docs/validation.md).", "l0", ge=1.5, le=6.0),
-        "gamma": F("float", 0.01, "Weight γ of the number-density term in the mixed pressure source "
-                   "b = (1-γ) ρ/dt ∇·u* - γ ρ/dt² (n*-n0)/n0 (0 = pure divergence).", ge=0, le=1),
+        "gamma": F("float", 0.01, "Weight γ of the density term in the mixed pressure source "
+                   "b = (1-γ) ρ/dt ∇·u* - γ ρ/dt² D*, D* as `source_density` says (0 = pure divergence).",
+                   ge=0, le=1),
+        "source_density": F("str", None, "The density deviation D* of the source's density term: "
+                            "`concentration` C* - 1, C = Σ W/C0 with the Wendland kernel W within "
+                            "`re_concentration` (C0: its ideal-lattice sum); `number_density` (n*-n0)/n0, the "
+                            "reference paper's. In 3D the paper's weight sums to n0 also over the denser "
+                            "packing the cubic lattice melts into, so still water compacts and its pressure "
+                            "is 6-9 % low; in 2D the paper's form is the more accurate (docs/validation.md).",
+                            choices=("concentration", "number_density"),
+                            default_doc="number_density (2D), concentration (3D)"),
+        "re_concentration": F("float", 2.6, "Support radius of the concentration C of "
+                              "`source_density = \"concentration\"` (the still tanks' best: "
+                              "docs/validation.md).", "l0", ge=1.5, le=5.0),
         "surface_beta_low": F("float", 0.80, "n/n0 below which a particle is a free-surface particle "
                               "(pressure 0).", gt=0, lt=1),
         "surface_beta_high": F("float", 0.97, "n/n0 at or above which a particle is never a surface "
@@ -460,6 +477,8 @@ class _Loader:
             raw["fluid"]["gravity"] = [0.0] * (dim - 1) + [-9.81]
         if raw["time"]["output_interval"] is None:
             raw["time"]["output_interval"] = raw["time"]["end"] / 20
+        if raw["mps"]["source_density"] is None:
+            raw["mps"]["source_density"] = DEFAULT_SOURCE_DENSITY[dim]
         self.cross_check(raw, dim)
         return raw
 

@@ -36,12 +36,23 @@ class ParticleSet:
         return {name: int(np.count_nonzero(self.kind == k)) for k, name in KIND_NAMES.items()}
 
 
-def dummy_layers_needed(l0: float, re_n: float, re_lap: float) -> int:
-    """Layers behind a wall so that wall particles have a full number-density
-    neighbourhood (depth re_n) and fluid one spacing off the wall a full
-    Laplacian neighbourhood (depth re_lap - l0)."""
-    need_wall = math.floor(re_n / l0 + _EPS)
-    need_fluid = math.ceil(re_lap / l0 - _EPS) - 2
+def source_radius(mps: dict, l0: float) -> float:
+    """Support of the pressure source's concentration; 0 with the paper's number density."""
+    return mps["re_concentration"] * l0 if mps["source_density"] == "concentration" else 0.0
+
+
+def influence_radii(mps: dict, l0: float) -> tuple[float, float, float]:
+    """(re_n, re_lap, re_c) of a case's [mps] table, in metres."""
+    return mps["re_number_density"] * l0, mps["re_laplacian"] * l0, source_radius(mps, l0)
+
+
+def dummy_layers_needed(l0: float, re_n: float, re_lap: float, re_c: float = 0.0) -> int:
+    """Layers behind a wall so that wall particles have a full number-density and
+    concentration neighbourhood (depth max(re_n, re_c)) and fluid one spacing off
+    the wall a full Laplacian and concentration neighbourhood (depth
+    max(re_lap, re_c) - l0)."""
+    need_wall = math.floor(max(re_n, re_c) / l0 + _EPS)
+    need_fluid = math.ceil(max(re_lap, re_c) / l0 - _EPS) - 2
     return max(1, need_wall, need_fluid)
 
 

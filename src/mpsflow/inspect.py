@@ -16,7 +16,8 @@ def inspect_case(raw: dict, threads: int = 0) -> tuple[dict, Model]:
     counts = model.particles.counts()
     n = sum(counts.values())
     stats = {}
-    for label, re in (("number_density", p.re_n), ("laplacian", p.re_lap)):
+    radii = [("number_density", p.re_n), ("laplacian", p.re_lap)] + ([("concentration", p.re_c)] if p.re_c else [])
+    for label, re in radii:
         lo, mean, hi = solver.neighbor_stats(re)
         stats[label] = {"radius": re, "min": lo, "mean": mean, "max": hi}
     report = {

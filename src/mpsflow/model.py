@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from . import _core
-from .geometry import ParticleSet, build, dummy_layers_needed
+from .geometry import ParticleSet, build, dummy_layers_needed, influence_radii
 
 GRADIENT_FORMS = {"symmetric": 0, "koshizuka": 1}
 PRECONDITIONERS = {"jacobi": 0, "block_sgs": 1, "polynomial": 2, "multigrid": 3}  # cpp/solver/preconditioner.hpp
@@ -28,8 +28,7 @@ def params_from_case(raw: dict) -> "_core.Params":
     p.viscosity = fl["viscosity"]
     g = list(fl["gravity"]) + [0.0] * (3 - dim)
     p.gravity = tuple(g)
-    p.re_n = mps["re_number_density"] * l0
-    p.re_lap = mps["re_laplacian"] * l0
+    p.re_n, p.re_lap, p.re_c = influence_radii(mps, l0)
     p.gamma = mps["gamma"]
     p.beta_low = mps["surface_beta_low"]
     p.beta_high = mps["surface_beta_high"]
@@ -107,12 +106,13 @@ class Model:
 def build_model(raw: dict) -> Model:
     params = params_from_case(raw)
     l0 = params.l0
-    layers = raw["mps"].get("dummy_layers") or dummy_layers_needed(l0, params.re_n, params.re_lap)
+    radii = params.re_n, params.re_lap, params.re_c
+    layers = raw["mps"].get("dummy_layers") or dummy_layers_needed(l0, *radii)
     particles = build(raw, l0, layers)
-    re_max = max(params.re_n, params.re_lap)
+    re_max = max(radii)
     domain = domain_for(raw, particles, re_max)
     grid = grid_for(domain, re_max + params.skin, raw["case"]["dimension"])
-    lattice = _core.lattice_constants(params.dim, l0, params.re_n, params.re_lap)
+    lattice = _core.lattice_constants(params.dim, l0, *radii)
     return Model(raw, params, particles, domain, grid, layers, lattice)
 
 

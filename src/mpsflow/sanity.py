@@ -20,9 +20,9 @@ import shutil
 from pathlib import Path
 
 from .case import CaseError, _fmt
-from .geometry import dummy_layers_needed
+from .geometry import dummy_layers_needed, influence_radii
 
-PARTICLE_BYTES = 244      # solver state per particle (with the float positions of the CPU cell scan)
+PARTICLE_BYTES = 252      # solver state per particle (with the float positions of the CPU cell scan)
 NEIGHBOUR_BYTES = 9.6     # PPE matrix entry (float value + int column, 20 % reserve) per Laplacian neighbour
 LIST_BYTES = 13.0         # per particle and candidate within re + skin: two int slot arrays (candidates, exact
                           # neighbours), each 1.25x the largest count (about 1.3x the mean), for every particle
@@ -74,8 +74,8 @@ def available_memory() -> int:
 def estimate(raw: dict) -> dict:
     """Particles by kind, neighbour-grid cells, memory and output bytes of a case (its raw dict)."""
     dim, l0, m = raw["case"]["dimension"], raw["particles"]["spacing"], raw["mps"]
-    re_n, re_lap = m["re_number_density"] * l0, m["re_laplacian"] * l0
-    layers = m["dummy_layers"] or dummy_layers_needed(l0, re_n, re_lap)
+    radii = influence_radii(m, l0)
+    layers = m["dummy_layers"] or dummy_layers_needed(l0, *radii)
     fluid = sum(_prod(max(1, _ceil((hi - lo) / l0 - _TINY)) for lo, hi in zip(b["min"], b["max"]))
                 for b in raw["fluid_block"])
     wall = dummy = biggest_solid = 0.0
@@ -95,7 +95,7 @@ def estimate(raw: dict) -> dict:
         biggest_solid = max(biggest_solid, _prod(n))
     count = fluid + wall + dummy
     # neighbour grid as model.domain_for / grid_for build it
-    re_max, boxes = max(re_n, re_lap), raw["fluid_block"] + raw["obstacle"]
+    re_max, boxes = max(radii), raw["fluid_block"] + raw["obstacle"]
     boxes = boxes + [{"min": [x - layers * l0 for x in c["min"]], "max": [x + layers * l0 for x in c["max"]]}
                      for c in raw["container"]]
     lo = [min(b["min"][a] for b in boxes) - 2 * re_max for a in range(dim)]
@@ -105,7 +105,7 @@ def estimate(raw: dict) -> dict:
     cell = re_max + m["neighbor_skin"] * l0
     cells = _prod(max(1, _ceil((b - a) / cell)) for a, b in zip(lo, hi))
     # memory: solver state + PPE matrix + cell tables (a histogram per thread), or the generation peak
-    r = max(m["re_number_density"], m["re_laplacian"])
+    r = re_max / l0
     ball = (lambda q: math.pi * q * q - 1) if dim == 2 else (lambda q: 4 / 3 * math.pi * q**3 - 1)
     neighbours, candidates = ball(m["re_laplacian"]), ball(r + m["neighbor_skin"])
     solver = (count * (PARTICLE_BYTES + 64 + neighbours * NEIGHBOUR_BYTES) + count * candidates * LIST_BYTES
@@ -191,7 +191,7 @@ def check_case(case, out_dir=None) -> dict:
                 fail(f"fluid_block[{i}].min", f"block {_fmt(b['min'])}..{_fmt(b['max'])} lies entirely "
                      f"inside obstacle[{j}] {_fmt(o['min'])}..{_fmt(o['max'])}, so it holds no fluid")
     est = estimate(raw)
-    re_max = max(raw["mps"]["re_number_density"], raw["mps"]["re_laplacian"]) * l0
+    re_max = max(influence_radii(raw["mps"], l0))
     geo = raw["container"] + raw["obstacle"] + raw["fluid_block"]
     lo = d["min"] or [min(b["min"][a] for b in geo) - 2 * re_max for a in range(dim)]
     hi = d["max"] or [max(b["max"][a] for b in geo) + 2 * re_max for a in range(dim)]

@@ -104,8 +104,7 @@ def run(out, quick: bool, threads: int, overrides=()) -> CaseResult:
         r = settle_and_average(st.case, [*st.overrides, *overrides], st.t_settle, st.t_end, threads)
         err, res = relative_error(r), resolution(r)
         depth_of_max = (r["H"] - r["heights"][err.argmax()]) / r["model"].spacing
-        note = (f"t = {st.t_settle:g}–{st.t_end:g} s average, worst {depth_of_max:.1f} l0 below the surface"
-                + ("; known to fail in 3D (docs/validation.md)" if dim == 3 else ""))
+        note = f"t = {st.t_settle:g}–{st.t_end:g} s average, worst {depth_of_max:.1f} l0 below the surface"
         metrics += [
             Metric(f"pressure_error_{dim}d", err.max(), "1", res, "max", ERROR_BOUND[quick], note),
             Metric(f"surface_deviation_{dim}d", surface_deviation(r), "l0", res, "max", SURFACE_BOUND),
