@@ -139,7 +139,7 @@ struct NumberDensity {
     if (kind[i] != DUMMY)
       for_each_neighbor(nb, i, fmax(re, re_c), [&](int, Vec3, real r) {
         s += weight(r, re);
-        c += wendland(r, re_c);
+        if (re_c > 0) c += wendland(r, re_c);  // 2D default: no concentration, no work
       });
     pnd[i] = s;
     if (re_c > 0) conc[i] = c / c0;

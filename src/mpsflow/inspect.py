@@ -16,8 +16,10 @@ def inspect_case(raw: dict, threads: int = 0) -> tuple[dict, Model]:
     counts = model.particles.counts()
     n = sum(counts.values())
     stats = {}
-    radii = [("number_density", p.re_n), ("laplacian", p.re_lap)] + ([("concentration", p.re_c)] if p.re_c else [])
-    for label, re in radii:
+    radii = {"number_density": p.re_n, "laplacian": p.re_lap, "concentration": p.re_c}
+    for label, re in radii.items():
+        if not re:  # no concentration: the paper's number density in the source term
+            continue
         lo, mean, hi = solver.neighbor_stats(re)
         stats[label] = {"radius": re, "min": lo, "mean": mean, "max": hi}
     report = {
