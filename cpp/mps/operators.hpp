@@ -4,6 +4,7 @@
 #include "mps/fields.hpp"
 #include "mps/kernel.hpp"
 #include "mps/params.hpp"
+#include "neighbors/neighbor_list.hpp"
 
 namespace mps {
 
@@ -128,19 +129,30 @@ struct ApplyVelocityChange {
 // the PND source term. The paper's weight, steep near r = 0, sums to n0 also
 // over a melted, denser 3D packing, so its source term lets still water compact
 // (docs/validation.md); the smooth, wider concentration sees that compaction.
+// The sums run over the candidate list while it is filtered into the exact list
+// within re (near part) and re_far (far part) at these positions, which the
+// stages up to the correction use: one pass over the candidates. The kernels
+// are masked, not branched on, as near and far candidates come in random order.
+// Dummy particles have no candidate list, so their n and C are 0 (as before).
 struct NumberDensity {
-  NeighborView nb;
-  const std::uint8_t* kind;
-  real re, re_c, c0;
+  NeighborView candidates;  // with the candidate list
+  real re, re_far, re_c, c0;
+  long capacity;            // of the exact list's slots (that of the candidates)
+  int* near_end;
+  int* far_begin;
+  int* index;
   real* pnd;
   real* conc;
   MPS_HD void operator()(int i) const {
     real s = 0, c = 0;
-    if (kind[i] != DUMMY)
-      for_each_neighbor(nb, i, fmax(re, re_c), [&](int, Vec3, real r) {
-        s += weight(r, re);
-        if (re_c > 0) c += wendland(r, re_c);  // 2D default: no concentration, no work
-      });
+    const real inv_rc = re_c > 0 ? 1.0 / re_c : 0.0;
+    filter_slot(candidates, i, re, re_far, capacity, near_end, far_begin, index, re_c, [&](real r) {
+      s += real(r < re) * weight_inside(r, re);
+      if (re_c > 0) {  // 2D default: no concentration, no work
+        const real q = r * inv_rc;
+        c += real(q < 1) * wendland_shape(q);
+      }
+    });
     pnd[i] = s;
     if (re_c > 0) conc[i] = c / c0;
   }

@@ -131,7 +131,7 @@ class Simulation {
     stage("neighbor_search", [&] { refresh_neighbors(); });
     stage("viscosity_gravity", [&] { predict(dt); });
     stage("collision", [&] { collide(dt); });
-    stage("neighbor_search", [&] { refresh_neighbors(); exact_neighbors(); });
+    stage("neighbor_search", [&] { refresh_neighbors(); });
     stage("number_density", [&] { number_density(); });
     stage("free_surface", [&] { free_surface(); });
     stage("ppe_assembly", [&] { assemble_ppe(dt); });
@@ -152,18 +152,6 @@ class Simulation {
   void refresh_neighbors() {
     if (rebin_requested_ || moved_beyond_half_skin()) bin();
     list_ = candidates_;
-  }
-
-  // The neighbours within r_e themselves, for the stages between the collision
-  // and the correction (positions fixed): they then loop over about 1/1.5 of
-  // the candidates, and every distance test passes (no mispredicted branches).
-  void exact_neighbors() {
-    const real near = p_.re_n, far = largest_radius(p_);
-    const long cap = candidates_.capacity;
-    if (exact_index_.size() < std::size_t(n_) * cap) exact_index_.resize(std::size_t(n_) * cap);
-    Exec::for_each(n_, NeighborListFilter{neighbors(), near, far, cap, exact_near_end_.data(), exact_far_begin_.data(),
-                                          exact_index_.data()});
-    list_ = NeighborList{exact_near_end_.data(), exact_far_begin_.data(), exact_index_.data(), cap, near, far};
   }
 
   bool moved_beyond_half_skin() {
@@ -233,9 +221,19 @@ class Simulation {
     Exec::for_each(n_, ApplyVelocityChange{tmp_vec_.data(), dt, vel_.data(), pos_.data()});
   }
 
+  // n and C at the current positions, from the candidates; in the same pass
+  // the exact neighbours within r_e (and r_e,lap) for the stages up to the
+  // correction (positions fixed): they then loop over about 0.4 of the
+  // candidates (3D, r_c = 2.6 l0), and every distance test passes.
   void number_density() {
-    Exec::for_each(n_, NumberDensity{neighbors(), kind_.data(), p_.re_n, p_.re_c, p_.c0_source, pnd_.data(),
-                                     conc_.data()});
+    const real far = fmax(p_.re_n, p_.re_lap);
+    const long cap = candidates_.capacity;
+    if (exact_index_.size() < std::size_t(n_) * cap) exact_index_.resize(std::size_t(n_) * cap);
+    NeighborView c = cells();
+    c.list = candidates_;
+    Exec::for_each(n_, NumberDensity{c, p_.re_n, far, p_.re_c, p_.c0_source, cap, exact_near_end_.data(),
+                                     exact_far_begin_.data(), exact_index_.data(), pnd_.data(), conc_.data()});
+    list_ = NeighborList{exact_near_end_.data(), exact_far_begin_.data(), exact_index_.data(), cap, p_.re_n, far};
   }
 
   void free_surface() {

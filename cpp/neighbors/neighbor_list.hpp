@@ -139,13 +139,18 @@ struct NeighborListFill {
         if (near2 == far2) {  // one radius: every kept candidate is a near one
           for (int t = 0; t < put; ++t) slot[a + t] = kept[t];
           a += put;
-        } else {
+        } else {  // written at both ends, the free place between them absorbs the other copy
+          long na = a, fb = b;  // locals: in registers, not behind the closure's references
           for (int t = 0; t < put; ++t) {
-            const bool near = r2[kept[t] - j0] < near2;
-            slot[near ? a : b - 1] = kept[t];
-            a += near;
-            b -= !near;
+            const int j = kept[t];
+            const bool near = r2[j - j0] < near2;
+            slot[na] = j;
+            slot[fb - 1] = j;
+            na += near;
+            fb -= !near;
           }
+          a = na;
+          b = fb;
         }
         c += n;
       }
@@ -156,47 +161,39 @@ struct NeighborListFill {
   }
 };
 
-// The same slot layout from a list of candidates, keeping those now within the
-// radii (the exact neighbours, for stages at fixed positions). About half of
-// the candidates are kept, at random: the kept ones are picked without
-// branches, and the distances compared squared.
-struct NeighborListFilter {
-  NeighborView candidates;
-  real near_radius, far_radius;
-  long capacity;
-  int* near_end;
-  int* far_begin;
-  int* index;
-  MPS_HD void operator()(int i) const {
-    const NeighborList& l = candidates.list;
-    const real near2 = near_radius * near_radius, far2 = far_radius * far_radius;
-    const Vec3 xi = candidates.pos[i];
-    int* const slot = index;
-    long a = long(i) * capacity, b = a + capacity;
-    const auto keep_from = [&](long kb, long ke) {
-      if (near2 == far2) {  // one radius: the kept ones are all near (and no branch is left)
-        for (long k = kb; k < ke; ++k) {
-          const int j = l.index[k];
-          slot[a] = j;
-          a += norm2(candidates.pos[j] - xi) < near2;
-        }
-        return;
-      }
-      for (long k = kb; k < ke; ++k) {
-        const int j = l.index[k];
-        const real r2 = norm2(candidates.pos[j] - xi);
-        const bool near = r2 < near2, keep = r2 < far2;
-        slot[near ? a : b - 1] = j;  // the candidates fit, so there is a free place
-        a += near;
-        b -= keep & !near;
-      }
-    };
-    const long start = long(i) * l.capacity;
-    keep_from(start, l.near_end[i]);
-    if (far_radius > l.near_radius) keep_from(l.far_begin[i], start + l.capacity);
-    near_end[i] = int(a);
-    far_begin[i] = int(b);
-  }
-};
+// The same slot layout from a list of candidates (`candidates.list`), keeping
+// those now within the radii: the exact neighbours, for the stages at fixed
+// positions. on_candidate(r) is called for every candidate visited, kept or
+// not; the far part is visited when far_radius or `reach` (the callback's
+// radius) exceeds the candidates' near radius. number_density sums its kernels
+// there, so no second pass visits the neighbours. About half of the candidates are kept, at
+// random: the kept ones are written without branches (at both ends of the
+// free place between the near and the far part), the distances compared squared.
+template <class OnCandidate>
+MPS_HD_INLINE void filter_slot(const NeighborView& candidates, int i, real near_radius, real far_radius, long capacity,
+                               int* near_end, int* far_begin, int* index, real reach, OnCandidate&& on_candidate) {
+  const NeighborList& l = candidates.list;
+  const real near2 = near_radius * near_radius, far2 = far_radius * far_radius;
+  const Vec3 xi = candidates.pos[i];
+  int* const slot = index;
+  long a = long(i) * capacity, b = a + capacity;
+  const auto keep_from = [&](long kb, long ke) {
+    for (long k = kb; k < ke; ++k) {
+      const int j = l.index[k];
+      const real r2 = norm2(candidates.pos[j] - xi);
+      const bool near = r2 < near2, keep = r2 < far2;
+      slot[a] = j;  // the candidates fit, so a free place lies between the ends
+      if (near2 != far2) slot[b - 1] = j;
+      a += near;
+      b -= keep & !near;
+      on_candidate(sqrt(r2));
+    }
+  };
+  const long start = long(i) * l.capacity;
+  keep_from(start, l.near_end[i]);
+  if (fmax(far_radius, reach) > l.near_radius) keep_from(l.far_begin[i], start + l.capacity);
+  near_end[i] = int(a);
+  far_begin[i] = int(b);
+}
 
 }  // namespace mps
