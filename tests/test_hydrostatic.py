@@ -5,8 +5,10 @@ the validation case `hydrostatic` at its quick size (mpsflow.validation.hydrosta
 """
 import pytest
 
+from mpsflow.case import load_case
 from mpsflow.validation.hydrostatic import (SETUPS, SURFACE_BOUND, fluid_contained, relative_error,
                                             settle_and_average, surface_deviation)
+from mpsflow.validation.simulate import shipped
 
 __all__ = ["check", "settle_and_average"]
 
@@ -31,6 +33,16 @@ def test_hydrostatic_2d():
 @pytest.mark.slow
 def test_hydrostatic_3d():
     check(quick(3))
+
+
+@pytest.mark.slow
+def test_hydrostatic_3d_at_the_3d_dam_breaks_step():
+    # dambreak3d's steps are longer per spacing than the tank's (Courant 0.3): the tank must hold there too
+    db = load_case(shipped("dambreak3d"))
+    st = SETUPS[(3, True)]
+    l0 = load_case(shipped(st.case), list(st.overrides)).spacing
+    dt = db.time.dt / db.spacing * l0
+    check(settle_and_average(st.case, [*st.overrides, f"time.dt={dt!r}"], st.t_settle, st.t_end))
 
 
 @pytest.mark.slow
