@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from mpsflow.post.results import nearest_snapshot, read_fluid, read_series, running_mean, write_table
-from mpsflow.studies.bend import run_level
+from mpsflow.studies import run_or_resume
 
 CASE = "dambreak3d"
 # label: overrides. Δt_max = 0.05 l0 s/m (1 ms) up to Courant 0.2, the default 0.075 l0 at 0.3, 0.1 l0 at 0.4.
@@ -106,7 +106,8 @@ def main(argv=None) -> int:
     runs = {label: folder(out, label) for label in RUNS}
     for label, o in RUNS.items():
         print(f"timestep study: {label} -> {runs[label]}", flush=True)
-        run_level(runs[label], case_path(CASE), o, a.backend, a.threads, progress=False)
+        run_or_resume(runs[label], case_path(CASE), o, a.backend, a.threads, False, "timestep study",
+                      "python bench/timestep_study.py")
     ref = runs["C0.1"]
     m = {label: measure(run, ref) for label, run in runs.items()}
     names = ["run", "steps", "wall_s", "ppe_it", *(f"front_x_m_t{t:g}" for t in FRONT_TIMES), "arrival_s",

@@ -8,7 +8,6 @@ that was interrupted continues from its newest checkpoint; a level folder made
 with other settings is refused."""
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,15 +15,11 @@ import numpy as np
 
 from ..case import load_case
 from ..post.centreline import Centreline
-from ..runner import RunError, RunInterrupted, Simulation
+from . import StudyError, run_or_resume
 
 CASE = "bend_dam_break"
 LEVELS = (0.58, 0.68, 0.78)
 TIMES = (3.0, 5.0, 7.0)  # the paper's profile and snapshot times [s]
-
-
-class StudyError(RunError):
-    """A study that cannot start or continue (a user-facing message)."""
 
 
 @dataclass
@@ -88,27 +83,8 @@ def check_times(raw: dict, times) -> None:
 
 def run_level(out: Path, case_file, overrides: list[str], backend: str, threads: int, progress: bool) -> dict:
     """Run one level into `out`, or resume it, or leave it if completed; returns its summary."""
-    out = Path(out)
-    summary_path = out / "summary.json"
-    if summary_path.exists():
-        earlier = json.loads((out / "run.json").read_text())["overrides"]
-        if earlier != overrides:
-            raise StudyError(f"{out} holds a run with other settings ({' '.join(earlier)}) than asked "
-                             f"({' '.join(overrides)}): choose another --out")
-        status = json.loads(summary_path.read_text())["status"]
-        if status == "completed":
-            print(f"mpsflow study: {out.name} already completed, not run again")
-            return json.loads(summary_path.read_text())
-        if status.startswith("failed"):
-            raise StudyError(f"{out}: the run failed earlier ({status}); remove the folder to run it again")
-        sim = Simulation.resume(out, threads, progress=progress)
-    else:
-        sim = Simulation(load_case(case_file, overrides), out, backend, threads, progress=progress,
-                         overrides=overrides)
-    try:
-        return sim.run()
-    except RunInterrupted as e:
-        raise RunInterrupted(f"{e}; or rerun the same `mpsflow study bend` command to continue the study") from None
+    return run_or_resume(out, case_file, overrides, backend, threads, progress, "mpsflow study",
+                         "`mpsflow study bend`")
 
 
 def run_study(out: Path, levels, spacing: float, end: float | None, times, backend: str = "cpu",
