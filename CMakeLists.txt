@@ -17,7 +17,7 @@ find_package(nanobind CONFIG REQUIRED)
 nanobind_add_module(_core NB_STATIC cpp/bind/module.cpp cpp/bind/cpu_solver.cpp)
 target_include_directories(_core PRIVATE cpp)
 target_link_libraries(_core PRIVATE OpenMP::OpenMP_CXX)
-target_compile_options(_core PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-O3 -Wall -Wextra>)
+target_compile_options(_core PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-O3 -fno-math-errno -Wall -Wextra>)
 
 include(cmake/cuda_backend.cmake)
 

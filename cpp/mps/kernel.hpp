@@ -20,9 +20,10 @@ MPS_HD_INLINE real wendland(real r, real re) {
   const real q = r / re;
   return q < 1 ? wendland_shape(q) : 0.0;
 }
-MPS_HD_INLINE real wendland_slope(real r, real re) {
+MPS_HD_INLINE real wendland_slope_inside(real r, real re) {
   const real q = r / re, a = 1.0 - q;
-  return q < 1 ? 20.0 * q * a * a * a / re : 0.0;
+  return 20.0 * q * a * a * a / re;
 }
+MPS_HD_INLINE real wendland_slope(real r, real re) { return r / re < 1 ? wendland_slope_inside(r, re) : 0.0; }
 
 }  // namespace mps

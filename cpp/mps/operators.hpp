@@ -15,18 +15,22 @@ template <class T>
 MPS_HD_INLINE T laplacian(const NeighborView& nb, const Params& p, int i, const T* phi) {
   T s = phi[i] - phi[i];  // zero of the field's type
   const T pi = phi[i];
-  for_each_neighbor(nb, i, p.re_lap, [&](int j, Vec3, real r) { s += weight(r, p.re_lap) * (phi[j] - pi); });
+  const real re = p.re_lap;
+  for_each_neighbor(nb, i, re, [re](real r) { return weight_inside(r, re); },
+                    [&](int j, Vec3, real, real w) { s += w * (phi[j] - pi); });
   return (2.0 * p.dim / (p.n0_lap * p.lambda0)) * s;
 }
 
-// D/n0 sum (u_j - u_i).(r_j - r_i) / r^2 W: the sum's term, and the operator.
-MPS_HD_INLINE real divergence_term(Vec3 ui, Vec3 uj, Vec3 d, real r, real re) {
-  return r > 0 ? dot(uj - ui, d) / (r * r) * weight(r, re) : real(0);
+// D/n0 sum (u_j - u_i).(r_j - r_i) / r^2 W: the sum's term (w = W(r)), and the operator.
+MPS_HD_INLINE real divergence_term(Vec3 ui, Vec3 uj, Vec3 d, real r, real w) {
+  return r > 0 ? dot(uj - ui, d) / (r * r) * w : real(0);
 }
 MPS_HD_INLINE real divergence(const NeighborView& nb, const Params& p, int i, const Vec3* u) {
   const Vec3 ui = u[i];
+  const real re = p.re_n;
   real s = 0;
-  for_each_neighbor(nb, i, p.re_n, [&](int j, Vec3 d, real r) { s += divergence_term(ui, u[j], d, r, p.re_n); });
+  for_each_neighbor(nb, i, re, [re](real r) { return weight_inside(r, re); },
+                    [&](int j, Vec3 d, real r, real w) { s += divergence_term(ui, u[j], d, r, w); });
   return p.dim / p.n0_n * s;
 }
 
@@ -44,10 +48,12 @@ MPS_HD_INLINE Vec3 pressure_gradient(const ParticleView& v, const Params& p, int
   const real pi = gradient_pressure(v.pressure[i], clip);
   real pmin = pi;
   Vec3 s_p{0, 0, 0}, s_1{0, 0, 0};
-  for_each_neighbor(v.nb, i, p.re_n, [&](int j, Vec3 d, real r) {
+  const real re = p.re_n;
+  for_each_neighbor(v.nb, i, re, [re](real r) { return weight_inside(r, re) / (r * r); },
+                    [&](int j, Vec3 d, real r, real g) {
     if (!in_solve(v.kind[j]) || r <= 0) return;
     const real pj = gradient_pressure(v.pressure[j], clip);
-    const Vec3 e = (weight(r, p.re_n) / (r * r)) * d;
+    const Vec3 e = g * d;
     pmin = fmin(pmin, pj);
     s_p += pj * e;
     s_1 += e;
@@ -146,13 +152,18 @@ struct NumberDensity {
   MPS_HD void operator()(int i) const {
     real s = 0, c = 0;
     const real inv_rc = re_c > 0 ? 1.0 / re_c : 0.0;
-    filter_slot(candidates, i, re, re_far, capacity, near_end, far_begin, index, re_c, [&](real r) {
-      s += real(r < re) * weight_inside(r, re);
-      if (re_c > 0) {  // 2D default: no concentration, no work
-        const real q = r * inv_rc;
-        c += real(q < 1) * wendland_shape(q);
-      }
-    });
+    const real r_n = re;
+    filter_slot(
+        candidates, i, re, re_far, capacity, near_end, far_begin, index, re_c,
+        [r_n](real r) { return real(r < r_n) * weight_inside(r, r_n); },
+        [inv_rc](real r) {
+          const real q = r * inv_rc;
+          return real(q < 1) * wendland_shape(q);
+        },
+        [&](real w, real wc) {
+          s += w;
+          if (re_c > 0) c += wc;  // 2D default: no concentration
+        });
     pnd[i] = s;
     if (re_c > 0) conc[i] = c / c0;
   }
@@ -189,9 +200,11 @@ struct FreeSurface {
       surface[i] = 0;
     } else {
       Vec3 f{0, 0, 0};
-      for_each_neighbor(v.nb, i, p.re_n, [&](int j, Vec3 d, real r) {
+      const real re = p.re_n;
+      for_each_neighbor(v.nb, i, re, [re](real r) { return -weight_inside(r, re) / r; },
+                        [&](int j, Vec3 d, real r, real g) {
         const bool dry_wall = kind == FLUID && v.kind[j] == WALL && v.surface[j];
-        if (r > 0 && !dry_wall) f += (-weight(r, p.re_n) / r) * d;
+        if (r > 0 && !dry_wall) f += g * d;
       });
       surface[i] = p.dim / p.n0_n * norm(f) > p.alpha * p.f0 ? 1 : 0;
     }
@@ -219,7 +232,7 @@ struct PpeSourceAndRowCount {
     real div = 0;
     int c = 0;
     for_each_neighbor(v.nb, i, fmax(p.re_n, p.re_lap), [&](int j, Vec3 d, real r) {
-      if (r < p.re_n) div += divergence_term(ui, v.vel[j], d, r, p.re_n);
+      if (r < p.re_n) div += divergence_term(ui, v.vel[j], d, r, weight(r, p.re_n));
       if (r < p.re_lap && is_unknown(v.kind[j], v.surface[j])) ++c;
     });
     div *= p.dim / p.n0_n;
@@ -310,8 +323,10 @@ struct ShiftDisplacement {
     if (v.kind[i] != FLUID || v.surface[i]) return;
     Vec3 g{0, 0, 0};
     bool near_surface = false;
-    for_each_neighbor(v.nb, i, p.re_n, [&](int j, Vec3 d, real r) {
-      if (r > 0) g += (wendland_slope(r, p.re_n) / (r * p.c0)) * d;
+    const real re = p.re_n, c0 = p.c0;
+    for_each_neighbor(v.nb, i, re, [re, c0](real r) { return wendland_slope_inside(r, re) / (r * c0); },
+                      [&](int j, Vec3 d, real r, real s) {
+      if (r > 0) g += s * d;
       near_surface = near_surface || (v.kind[j] == FLUID && v.surface[j]);
     });
     if (near_surface) return;

@@ -54,6 +54,15 @@ struct NeighborView {
 template <class F>
 MPS_HD_INLINE void for_each_cell_neighbor(const NeighborView& nv, int i, real re, F&& f);
 
+// visit(kb, ke) for the ranges of i's slot in `l` that can hold neighbours
+// within re: the near part, and the far part when re reaches past near_radius.
+template <class Visit>
+MPS_HD_INLINE void for_each_list_range(const NeighborList& l, int i, real re, Visit&& visit) {
+  const long slot = long(i) * l.capacity;
+  visit(slot, long(l.near_end[i]));
+  if (re > l.near_radius) visit(long(l.far_begin[i]), slot + l.capacity);
+}
+
 // Calls f(j, d, r) for every particle j != i with r = |d| < re, d = x_j - x_i,
 // from the neighbour list when there is one (the same set, fewer candidates).
 template <class F>
@@ -65,17 +74,54 @@ MPS_HD_INLINE void for_each_neighbor(const NeighborView& nv, int i, real re, F&&
   }
   const Vec3 xi = nv.pos[i];
   const real re2 = re * re;
-  const auto visit = [&](long kb, long ke) {
+  for_each_list_range(l, i, re, [&](long kb, long ke) {
     for (long k = kb; k < ke; ++k) {
       const int j = l.index[k];
       const Vec3 d = nv.pos[j] - xi;
       const real r2 = norm2(d);
       if (r2 < re2) f(j, d, sqrt(r2));
     }
-  };
-  const long slot = long(i) * l.capacity;
-  visit(slot, l.near_end[i]);
-  if (re > l.near_radius) visit(l.far_begin[i], slot + l.capacity);
+  });
+}
+
+// The same with a radial factor: f(j, d, r, g) with g = radial(r), the part of
+// a stage's term that depends on r alone (W, W/r^2, ...); g is used only within
+// re, so radial may assume r < re (and need not branch on it). On the CPU the
+// list is walked in batches: the squared distances, then sqrt and radial over
+// the batch (arithmetic only, which the compiler vectorises), then f in the
+// list's order. Every sum thus adds the same values in the same order as the
+// per-neighbour loop, and results are bitwise those of it. (dambreak3d, 2
+// threads: the number density 33 -> 26 ms per step, the viscosity 20.5 -> 17;
+// the PPE assembly's loops were no faster batched and stay per neighbour.)
+// On the GPU, or without a list, one neighbour at a time.
+template <class Radial, class F>
+MPS_HD_INLINE void for_each_neighbor(const NeighborView& nv, int i, real re, Radial&& radial, F&& f) {
+#ifndef __CUDA_ARCH__
+  const NeighborList& l = nv.list;
+  if (l.index && re <= l.far_radius) {
+    constexpr int BATCH = 16;
+    const Vec3 xi = nv.pos[i];
+    const real re2 = re * re;
+    for_each_list_range(l, i, re, [&](long kb, long ke) {
+      for (long k0 = kb; k0 < ke; k0 += BATCH) {
+        const int m = ke - k0 < BATCH ? int(ke - k0) : BATCH;
+        real r2s[BATCH], rs[BATCH], gs[BATCH];
+        for (int t = 0; t < m; ++t) r2s[t] = norm2(nv.pos[l.index[k0 + t]] - xi);
+        for (int t = 0; t < m; ++t) {  // vectorised
+          rs[t] = sqrt(r2s[t]);
+          gs[t] = radial(rs[t]);
+        }
+        for (int t = 0; t < m; ++t)
+          if (r2s[t] < re2) {
+            const int j = l.index[k0 + t];
+            f(j, nv.pos[j] - xi, rs[t], gs[t]);
+          }
+      }
+    });
+    return;
+  }
+#endif
+  for_each_neighbor(nv, i, re, [&](int j, Vec3 d, real r) { f(j, d, r, radial(r)); });
 }
 
 // rows(jb, je) for each x-row of cells in the 3x3(x3) block around i's binned

@@ -163,35 +163,61 @@ struct NeighborListFill {
 
 // The same slot layout from a list of candidates (`candidates.list`), keeping
 // those now within the radii: the exact neighbours, for the stages at fixed
-// positions. on_candidate(r) is called for every candidate visited, kept or
-// not; the far part is visited when far_radius or `reach` (the callback's
-// radius) exceeds the candidates' near radius. number_density sums its kernels
-// there, so no second pass visits the neighbours. About half of the candidates are kept, at
-// random: the kept ones are written without branches (at both ends of the
-// free place between the near and the far part), the distances compared squared.
-template <class OnCandidate>
+// positions. For every candidate visited, kept or not, sum(first(r), second(r))
+// is called in the list's order; the far part is visited when far_radius or
+// `reach` (the callbacks' radius) exceeds the candidates' near radius.
+// number_density sums its kernels there, so no second pass visits the
+// neighbours. About half of the candidates are kept, at random: the kept ones
+// are written without branches (at both ends of the free place between the near
+// and the far part), the distances compared squared. On the CPU the candidates
+// go in batches, as in for_each_neighbor's radial form: the square roots and
+// first and second over a batch are a loop the compiler vectorises, and sum
+// then adds the same values in the same order (results bitwise unchanged).
+template <class First, class Second, class Sum>
 MPS_HD_INLINE void filter_slot(const NeighborView& candidates, int i, real near_radius, real far_radius, long capacity,
-                               int* near_end, int* far_begin, int* index, real reach, OnCandidate&& on_candidate) {
+                               int* near_end, int* far_begin, int* index, real reach, First&& first,
+                               Second&& second, Sum&& sum) {
   const NeighborList& l = candidates.list;
   const real near2 = near_radius * near_radius, far2 = far_radius * far_radius;
   const Vec3 xi = candidates.pos[i];
   int* const slot = index;
   long a = long(i) * capacity, b = a + capacity;
+  const auto keep = [&](int j, real r2) {
+    const bool near = r2 < near2, kept = r2 < far2;
+    slot[a] = j;  // the candidates fit, so a free place lies between the ends
+    if (near2 != far2) slot[b - 1] = j;
+    a += near;
+    b -= kept & !near;
+  };
   const auto keep_from = [&](long kb, long ke) {
+#ifndef __CUDA_ARCH__
+    constexpr int BATCH = 16;
+    for (long k0 = kb; k0 < ke; k0 += BATCH) {
+      const int m = ke - k0 < BATCH ? int(ke - k0) : BATCH;
+      real rs[BATCH], fs[BATCH], ss[BATCH];
+      for (int t = 0; t < m; ++t) {
+        const int j = l.index[k0 + t];
+        rs[t] = norm2(candidates.pos[j] - xi);
+        keep(j, rs[t]);
+      }
+      for (int t = 0; t < m; ++t) {  // vectorised
+        const real r = sqrt(rs[t]);
+        fs[t] = first(r);
+        ss[t] = second(r);
+      }
+      for (int t = 0; t < m; ++t) sum(fs[t], ss[t]);
+    }
+#else
     for (long k = kb; k < ke; ++k) {
       const int j = l.index[k];
       const real r2 = norm2(candidates.pos[j] - xi);
-      const bool near = r2 < near2, keep = r2 < far2;
-      slot[a] = j;  // the candidates fit, so a free place lies between the ends
-      if (near2 != far2) slot[b - 1] = j;
-      a += near;
-      b -= keep & !near;
-      on_candidate(sqrt(r2));
+      keep(j, r2);
+      const real r = sqrt(r2);
+      sum(first(r), second(r));
     }
+#endif
   };
-  const long start = long(i) * l.capacity;
-  keep_from(start, l.near_end[i]);
-  if (fmax(far_radius, reach) > l.near_radius) keep_from(l.far_begin[i], start + l.capacity);
+  for_each_list_range(l, i, fmax(far_radius, reach), keep_from);
   near_end[i] = int(a);
   far_begin[i] = int(b);
 }
