@@ -120,6 +120,7 @@ class Simulation {
     perm_.resize(n_); tmp_int_.resize(n_); row_count_.resize(n_); row_ptr_.resize(n_ + 1);
     for (auto* v : {&list_near_end_, &list_far_begin_, &exact_near_end_, &exact_far_begin_}) v->resize(n_);
     cell_offset_.resize(std::size_t(grid_.num_cells()) + 2);
+    wet_cells_.resize(grid_.num_cells());
     bin();
     number_density();  // so that the initial state has n and the surface flag
     free_surface();
@@ -176,6 +177,7 @@ class Simulation {
     info_.removed += n_ - active;
     n_ = active;
     info_.active = n_;
+    Exec::for_each(int(grid_.num_cells()), CellHasFluid{cell_offset_.data(), kind_.data(), wet_cells_.data()});
     build_neighbor_list();
     Exec::for_each(n_, CopyArray<Vec3>{pos_.data(), pos_binned_.data()});
     rebin_requested_ = false;
@@ -195,8 +197,9 @@ class Simulation {
     for (;;) {
       const long cap = list_capacity_;
       if (list_index_.size() < std::size_t(n_) * cap) list_index_.resize(std::size_t(n_) * cap);
-      Exec::for_each(n_, NeighborListFill{cells(), fx, fy, fz, kind_.data(), near, far, cap, list_near_end_.data(),
-                                          list_far_begin_.data(), list_index_.data(), row_count_.data()});
+      Exec::for_each(n_, NeighborListFill{cells(), fx, fy, fz, kind_.data(), wet_cells_.data(), near, far, cap,
+                                          list_near_end_.data(), list_far_begin_.data(), list_index_.data(),
+                                          row_count_.data()});
       const int most = Exec::reduce(n_, 0, sim_detail::Count{row_count_.data()}, Max{});
       const long wanted = long(most * 1.25) + 8;  // a margin over the largest count
       if (most > cap) {  // overflowed: build again
@@ -340,9 +343,10 @@ class Simulation {
   std::vector<std::uint8_t> surface_flags() const { return host_copy(surface_); }
   std::vector<int> ids() const { return host_copy(id_); }
 
-  // Neighbour counts within re of fluid and wall particles.
+  // Neighbour counts within re of fluid and wall particles (from the cells:
+  // dry walls have no list).
   NeighborStats neighbor_stats(real re) {
-    Exec::for_each(n_, CountNeighbors{neighbors(), kind_.data(), re, row_count_.data()});
+    Exec::for_each(n_, CountNeighbors{cells(), kind_.data(), re, row_count_.data()});
     const int* c = row_count_.data();
     const std::uint8_t* k = kind_.data();
     const auto cnt = Exec::reduce(n_, sim_detail::Triple{1 << 30, 0, 0, 0}, sim_detail::CountStat{c, k}, sim_detail::MergeTriple{});
@@ -433,6 +437,7 @@ class Simulation {
   vec<matrix_real> val_;
   vec<float> float_pos_;  // FloatPositions of the last binning (CPU)
   vec<std::uint8_t> kind_, surface_, tmp_u8_, unknown_;  // unknown_: rows the multigrid aggregates
+  vec<std::uint8_t> wet_cells_;  // cells that held fluid at the last binning
   vec<int> id_, perm_, tmp_int_, row_count_, row_ptr_, col_, cell_offset_;
   vec<int> list_near_end_, list_far_begin_, list_index_;
   long list_capacity_ = 64;  // candidates per particle slot, adapted at each build

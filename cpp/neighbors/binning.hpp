@@ -30,6 +30,18 @@ struct CellOffsets {
   }
 };
 
+// flag[c] = 1 where cell c holds a fluid particle (the binned order: cells are ranges).
+struct CellHasFluid {
+  const int* cell_offset;
+  const std::uint8_t* kind;
+  std::uint8_t* flag;
+  MPS_HD void operator()(int c) const {
+    std::uint8_t f = 0;
+    for (int i = cell_offset[c]; i < cell_offset[c + 1] && !f; ++i) f = kind[i] == FLUID;
+    flag[c] = f;
+  }
+};
+
 template <class T>
 struct Gather {
   const T* src;

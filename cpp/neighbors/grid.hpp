@@ -124,10 +124,10 @@ MPS_HD_INLINE void for_each_neighbor(const NeighborView& nv, int i, real re, Rad
   for_each_neighbor(nv, i, re, [&](int j, Vec3 d, real r) { f(j, d, r, radial(r)); });
 }
 
-// rows(jb, je) for each x-row of cells in the 3x3(x3) block around i's binned
-// cell: the x-neighbours of a row are consecutive cells, hence one index range.
+// cells(c0, c1) for each x-row of cells in the 3x3(x3) block around i's
+// binned cell, c0..c1 the row's first and last cell (consecutive keys).
 template <class F>
-MPS_HD_INLINE void for_each_cell_row(const NeighborView& nv, int i, F&& rows) {
+MPS_HD_INLINE void for_each_cell_row_keys(const NeighborView& nv, int i, F&& cells) {
   const Grid& g = nv.grid;
   const std::uint32_t c = nv.key[i];
   const int ix = int(c % std::uint32_t(g.nx));
@@ -139,8 +139,24 @@ MPS_HD_INLINE void for_each_cell_row(const NeighborView& nv, int i, F&& rows) {
   for (int z = z0; z <= z1; ++z)
     for (int y = y0; y <= y1; ++y) {
       const int row = (z * g.ny + y) * g.nx;
-      rows(nv.cell_start[row + x0], nv.cell_end[row + x1]);
+      cells(row + x0, row + x1);
     }
+}
+
+// rows(jb, je) for each x-row of cells in the 3x3(x3) block around i's binned
+// cell: the x-neighbours of a row are consecutive cells, hence one index range.
+template <class F>
+MPS_HD_INLINE void for_each_cell_row(const NeighborView& nv, int i, F&& rows) {
+  for_each_cell_row_keys(nv, i, [&](int c0, int c1) { rows(nv.cell_start[c0], nv.cell_end[c1]); });
+}
+
+// Whether flag[c] is set for a cell of the 3x3(x3) block around i's binned cell.
+MPS_HD_INLINE bool any_cell_around(const NeighborView& nv, int i, const std::uint8_t* flag) {
+  bool any = false;
+  for_each_cell_row_keys(nv, i, [&](int c0, int c1) {
+    for (int c = c0; c <= c1; ++c) any = any || flag[c];
+  });
+  return any;
 }
 
 // The same as for_each_neighbor by scanning the 3x3(x3) cells around i's binned cell.

@@ -70,6 +70,12 @@ struct NeighborListFill {
   NeighborView cells;  // without a list
   const float *x, *y, *z;  // FloatPositions, or nullptr
   const std::uint8_t* kind;
+  // Cells that hold fluid (CellHasFluid), or nullptr. A wall particle with no
+  // fluid in the cells around it gets no list: it stays dry until the next
+  // binning (fluid moves at most skin/2 meanwhile, and the cells are at least
+  // the radius plus the skin wide), so that no stage needs its neighbours. Its
+  // n and C are then 0, as a dummy's, and the free-surface pass finds it dry.
+  const std::uint8_t* wet_cells;
   real near_radius, far_radius;
   long capacity;
   int* near_end;
@@ -78,7 +84,8 @@ struct NeighborListFill {
   int* count;
   MPS_HD void operator()(int i) const {
     int c = 0;
-    const bool listed = has_neighbor_list(kind[i]);
+    const bool listed =
+        has_neighbor_list(kind[i]) && (kind[i] != WALL || !wet_cells || any_cell_around(cells, i, wet_cells));
     if (listed && x) {
       c = fill_from_rows(i);
     } else {
