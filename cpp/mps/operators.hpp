@@ -211,61 +211,58 @@ struct FreeSurface {
   }
 };
 
-// Stage 4a: right-hand side of -lap(P) + (rho c / dt^2) P = -b, with the mixed
-// source b = (1 - gamma) rho/dt div(u*) - gamma rho/dt^2 (C* - 1) (or the
-// paper's (n* - n0)/n0: mps.source_density); and, in
-// the same loop over the neighbours, the length of the row PpeRowFill writes
-// (the unknowns within re_lap).
-struct PpeSourceAndRowCount {
+// Stage 4a: room for each row of the PPE matrix: at most the neighbours its
+// loop in PpeRow visits (0 for a particle that is not an unknown), read off the
+// neighbour list without visiting them.
+struct PpeRowRoom {
+  ParticleView v;
+  Params p;
+  int* room;
+  MPS_HD void operator()(int i) const {
+    int c = 0;
+    if (is_unknown(v.kind[i], v.surface[i])) {
+      const NeighborList& l = v.nb.list;
+      const real reach = fmax(p.re_n, p.re_lap);
+      if (l.index && reach <= l.far_radius)
+        for_each_list_range(l, i, reach, [&](long kb, long ke) { c += int(ke - kb); });
+      else  // no list (never in a step): count them
+        for_each_neighbor(v.nb, i, reach, [&](int, Vec3, real) { ++c; });
+    }
+    room[i] = c;
+  }
+};
+
+// Stage 4b: in one pass over the neighbours, the right-hand side of
+// -lap(P) + (rho c / dt^2) P = -b, with the mixed source
+// b = (1 - gamma) rho/dt div(u*) - gamma rho/dt^2 (C* - 1) (or the paper's
+// (n* - n0)/n0: mps.source_density), and the matrix row: its entries from
+// row_begin[i] on (up to row_end[i], within the room PpeRowRoom gave), its
+// diagonal apart. A particle that is not an unknown gets the identity row and
+// b = 0. Dummies take no part: Neumann-like.
+struct PpeRow {
   ParticleView v;
   Params p;
   real dt;
   real* rhs;
-  int* count;
-  MPS_HD void operator()(int i) const {
-    if (!is_unknown(v.kind[i], v.surface[i])) {
-      rhs[i] = 0;
-      count[i] = 0;
-      return;
-    }
-    const Vec3 ui = v.vel[i];
-    real div = 0;
-    int c = 0;
-    for_each_neighbor(v.nb, i, fmax(p.re_n, p.re_lap), [&](int j, Vec3 d, real r) {
-      if (r < p.re_n) div += divergence_term(ui, v.vel[j], d, r, weight(r, p.re_n));
-      if (r < p.re_lap && is_unknown(v.kind[j], v.surface[j])) ++c;
-    });
-    div *= p.dim / p.n0_n;
-    // The density deviation as dev / ref: the concentration's (C* - 1) / 1, or the
-    // paper's (n* - n0) / n0 (evaluated as before the concentration existed).
-    const bool by_c = p.re_c > 0;
-    const real dev = by_c ? v.conc[i] - 1.0 : v.pnd[i] - p.n0_n, ref = by_c ? 1.0 : p.n0_n;
-    const real b = (1.0 - p.gamma) * p.density / dt * div - p.gamma * p.density / (dt * dt) * dev / ref;
-    rhs[i] = -b;
-    count[i] = c;
-  }
-};
-
-// Stage 4b: the PPE matrix, row by row (rows of all particles; a particle that is
-// not an unknown gets the identity row). Dummies take no part: Neumann-like.
-struct PpeRowFill {
-  ParticleView v;
-  Params p;
-  real dt;
-  const int* row_ptr;
+  const int* row_begin;
+  int* row_end;
   int* col;
   matrix_real* val;
   real* diag;
   MPS_HD void operator()(int i) const {
+    int k = row_begin[i];
     if (!is_unknown(v.kind[i], v.surface[i])) {
+      rhs[i] = 0;
       diag[i] = 1;
+      row_end[i] = k;
       return;
     }
+    const Vec3 ui = v.vel[i];
     const real c = 2.0 * p.dim / (p.n0_lap * p.lambda0);
-    real d = p.density * p.compressibility / (dt * dt);
-    int k = row_ptr[i];
-    for_each_neighbor(v.nb, i, p.re_lap, [&](int j, Vec3, real r) {
-      if (!in_solve(v.kind[j])) return;
+    real div = 0, d = p.density * p.compressibility / (dt * dt);
+    for_each_neighbor(v.nb, i, fmax(p.re_n, p.re_lap), [&](int j, Vec3 dj, real r) {
+      if (r < p.re_n) div += divergence_term(ui, v.vel[j], dj, r, weight(r, p.re_n));
+      if (r >= p.re_lap || !in_solve(v.kind[j])) return;
       const real a = c * weight(r, p.re_lap);
       d += a;
       if (!v.surface[j]) {
@@ -274,7 +271,15 @@ struct PpeRowFill {
         ++k;
       }
     });
+    row_end[i] = k;
     diag[i] = d;
+    div *= p.dim / p.n0_n;
+    // The density deviation as dev / ref: the concentration's (C* - 1) / 1, or the
+    // paper's (n* - n0) / n0 (evaluated as before the concentration existed).
+    const bool by_c = p.re_c > 0;
+    const real dev = by_c ? v.conc[i] - 1.0 : v.pnd[i] - p.n0_n, ref = by_c ? 1.0 : p.n0_n;
+    const real b = (1.0 - p.gamma) * p.density / dt * div - p.gamma * p.density / (dt * dt) * dev / ref;
+    rhs[i] = -b;
   }
 };
 

@@ -117,7 +117,7 @@ class Simulation {
     tmp_u8_.resize(n_);
     unknown_.resize(n_);
     key_.resize(n_); key_sorted_.resize(n_);
-    perm_.resize(n_); tmp_int_.resize(n_); row_count_.resize(n_); row_ptr_.resize(n_ + 1);
+    perm_.resize(n_); tmp_int_.resize(n_); row_count_.resize(n_); row_ptr_.resize(n_ + 1); row_end_.resize(n_);
     for (auto* v : {&list_near_end_, &list_far_begin_, &exact_near_end_, &exact_far_begin_}) v->resize(n_);
     cell_offset_.resize(std::size_t(grid_.num_cells()) + 2);
     wet_cells_.resize(grid_.num_cells());
@@ -244,17 +244,19 @@ class Simulation {
     Exec::for_each(n_, FreeSurface{view(), p_, FLUID, surface_.data()});
   }
 
+  // Each row's room from the neighbour list, then source and rows in one pass.
   void assemble_ppe(real dt) {
     const ParticleView v = view();
-    Exec::for_each(n_, PpeSourceAndRowCount{v, p_, dt, rhs_.data(), row_count_.data()});
+    Exec::for_each(n_, PpeRowRoom{v, p_, row_count_.data()});
     Exec::exclusive_scan(row_count_.data(), row_ptr_.data(), n_);
-    int nnz = 0;
-    Exec::download(row_ptr_, &nnz, 1, n_);
-    if (int(col_.size()) < nnz) {
-      col_.resize(std::size_t(nnz * 1.2) + 16);
+    int room = 0;
+    Exec::download(row_ptr_, &room, 1, n_);
+    if (int(col_.size()) < room) {
+      col_.resize(std::size_t(room * 1.2) + 16);
       val_.resize(col_.size());
     }
-    Exec::for_each(n_, PpeRowFill{v, p_, dt, row_ptr_.data(), col_.data(), val_.data(), diag_.data()});
+    Exec::for_each(n_, PpeRow{v, p_, dt, rhs_.data(), row_ptr_.data(), row_end_.data(), col_.data(), val_.data(),
+                              diag_.data()});
   }
 
   // Multigrid: its levels for this step's matrix (the others need no set-up).
@@ -413,7 +415,9 @@ class Simulation {
     return out;
   }
 
-  CsrMatrix ppe_matrix() const { return CsrMatrix{row_ptr_.data(), col_.data(), val_.data(), diag_.data()}; }
+  CsrMatrix ppe_matrix() const {
+    return CsrMatrix{row_ptr_.data(), row_end_.data(), col_.data(), val_.data(), diag_.data()};
+  }
 
   NeighborView cells() const {
     return NeighborView{grid_, pos_.data(), key_.data(), cell_offset_.data(), cell_offset_.data() + 1, {}};
@@ -438,7 +442,7 @@ class Simulation {
   vec<float> float_pos_;  // FloatPositions of the last binning (CPU)
   vec<std::uint8_t> kind_, surface_, tmp_u8_, unknown_;  // unknown_: rows the multigrid aggregates
   vec<std::uint8_t> wet_cells_;  // cells that held fluid at the last binning
-  vec<int> id_, perm_, tmp_int_, row_count_, row_ptr_, col_, cell_offset_;
+  vec<int> id_, perm_, tmp_int_, row_count_, row_ptr_, row_end_, col_, cell_offset_;
   vec<int> list_near_end_, list_far_begin_, list_index_;
   long list_capacity_ = 64;  // candidates per particle slot, adapted at each build
   vec<int> exact_near_end_, exact_far_begin_, exact_index_;

@@ -160,7 +160,7 @@ struct GalerkinFromParticles {
     for (int i = cell_offset[c]; i < cell_offset[c + 1]; ++i) {
       if (!unknown[i]) continue;
       s[CENTRE] += A.diag[i];
-      for (int e = A.row_ptr[i]; e < A.row_ptr[i + 1]; ++e) {
+      for (int e = A.row_ptr[i]; e < A.row_end[i]; ++e) {
         const std::uint64_t j = coords[A.col[e]];
         // Neighbours lie in adjacent cells (grid.hpp); the test only guards.
         const int dx = coord(j, 0) - cx, dy = coord(j, 1) - cy, dz = coord(j, 2) - cz;

@@ -18,8 +18,12 @@
 
 namespace mps {
 
+// Row i's off-diagonal entries are col/val[row_ptr[i], row_end[i]); the rows
+// are filled in one pass into the room counted before, so a row may end before
+// the next begins.
 struct CsrMatrix {
   const int* row_ptr;
+  const int* row_end;
   const int* col;
   const matrix_real* val;
   const real* diag;
@@ -44,7 +48,7 @@ struct Add {
 // (A x)_i
 MPS_HD_INLINE real row_product(const CsrMatrix& A, int i, const real* x) {
   real s = A.diag[i] * x[i];
-  for (int k = A.row_ptr[i]; k < A.row_ptr[i + 1]; ++k) s += A.val[k] * x[A.col[k]];
+  for (int k = A.row_ptr[i]; k < A.row_end[i]; ++k) s += A.val[k] * x[A.col[k]];
   return s;
 }
 // y = A x
@@ -86,7 +90,7 @@ struct BlockSgs {
     const int lo = b * block, hi = lo + block < n ? lo + block : n;
     for (int i = lo; i < hi; ++i) {
       real s = r[i];
-      for (int k = A.row_ptr[i]; k < A.row_ptr[i + 1]; ++k) {
+      for (int k = A.row_ptr[i]; k < A.row_end[i]; ++k) {
         const int j = A.col[k];
         if (j >= lo && j < i) s -= A.val[k] * z[j];
       }
@@ -94,7 +98,7 @@ struct BlockSgs {
     }
     for (int i = hi - 1; i >= lo; --i) {
       real s = 0;
-      for (int k = A.row_ptr[i]; k < A.row_ptr[i + 1]; ++k) {
+      for (int k = A.row_ptr[i]; k < A.row_end[i]; ++k) {
         const int j = A.col[k];
         if (j > i && j < hi) s += A.val[k] * z[j];
       }
