@@ -24,6 +24,5 @@ MPS_HD_INLINE real wendland_slope_inside(real r, real re) {
   const real q = r / re, a = 1.0 - q;
   return 20.0 * q * a * a * a / re;
 }
-MPS_HD_INLINE real wendland_slope(real r, real re) { return r / re < 1 ? wendland_slope_inside(r, re) : 0.0; }
 
 }  // namespace mps

@@ -260,10 +260,12 @@ struct PpeRow {
     const Vec3 ui = v.vel[i];
     const real c = 2.0 * p.dim / (p.n0_lap * p.lambda0);
     real div = 0, d = p.density * p.compressibility / (dt * dt);
+    const bool one_radius = p.re_n == p.re_lap;  // the default: one weight serves both
     for_each_neighbor(v.nb, i, fmax(p.re_n, p.re_lap), [&](int j, Vec3 dj, real r) {
-      if (r < p.re_n) div += divergence_term(ui, v.vel[j], dj, r, weight(r, p.re_n));
+      const real w_n = weight(r, p.re_n);
+      if (r < p.re_n) div += divergence_term(ui, v.vel[j], dj, r, w_n);
       if (r >= p.re_lap || !in_solve(v.kind[j])) return;
-      const real a = c * weight(r, p.re_lap);
+      const real a = c * (one_radius ? w_n : weight(r, p.re_lap));
       d += a;
       if (!v.surface[j]) {
         col[k] = j;

@@ -84,6 +84,29 @@ MPS_HD_INLINE void for_each_neighbor(const NeighborView& nv, int i, real re, F&&
   });
 }
 
+#ifndef __CUDA_ARCH__
+// The CPU's walk over the candidates index[kb, ke) in batches: per batch, the
+// squared distances r2s to xi (candidate(j, r2) sees each, in order), then
+// rs = sqrt(r2s) in a loop the compiler vectorises, then batch(k0, m, r2s, rs)
+// for the batch's m candidates from index[k0] on.
+constexpr int NEIGHBOR_BATCH = 16;
+template <class Candidate, class Batch>
+inline void walk_in_batches(const int* index, const Vec3* pos, Vec3 xi, long kb, long ke, Candidate&& candidate,
+                            Batch&& batch) {
+  for (long k0 = kb; k0 < ke; k0 += NEIGHBOR_BATCH) {
+    const int m = ke - k0 < NEIGHBOR_BATCH ? int(ke - k0) : NEIGHBOR_BATCH;
+    real r2s[NEIGHBOR_BATCH], rs[NEIGHBOR_BATCH];
+    for (int t = 0; t < m; ++t) {
+      const int j = index[k0 + t];
+      r2s[t] = norm2(pos[j] - xi);
+      candidate(j, r2s[t]);
+    }
+    for (int t = 0; t < m; ++t) rs[t] = sqrt(r2s[t]);  // vectorised
+    batch(k0, m, r2s, rs);
+  }
+}
+#endif
+
 // The same with a radial factor: f(j, d, r, g) with g = radial(r), the part of
 // a stage's term that depends on r alone (W, W/r^2, ...); g is used only within
 // re, so radial may assume r < re (and need not branch on it). On the CPU the
@@ -99,24 +122,19 @@ MPS_HD_INLINE void for_each_neighbor(const NeighborView& nv, int i, real re, Rad
 #ifndef __CUDA_ARCH__
   const NeighborList& l = nv.list;
   if (l.index && re <= l.far_radius) {
-    constexpr int BATCH = 16;
     const Vec3 xi = nv.pos[i];
     const real re2 = re * re;
     for_each_list_range(l, i, re, [&](long kb, long ke) {
-      for (long k0 = kb; k0 < ke; k0 += BATCH) {
-        const int m = ke - k0 < BATCH ? int(ke - k0) : BATCH;
-        real r2s[BATCH], rs[BATCH], gs[BATCH];
-        for (int t = 0; t < m; ++t) r2s[t] = norm2(nv.pos[l.index[k0 + t]] - xi);
-        for (int t = 0; t < m; ++t) {  // vectorised
-          rs[t] = sqrt(r2s[t]);
-          gs[t] = radial(rs[t]);
-        }
-        for (int t = 0; t < m; ++t)
-          if (r2s[t] < re2) {
-            const int j = l.index[k0 + t];
-            f(j, nv.pos[j] - xi, rs[t], gs[t]);
-          }
-      }
+      walk_in_batches(l.index, nv.pos, xi, kb, ke, [](int, real) {},
+                      [&](long k0, int m, const real* r2s, const real* rs) {
+                        real gs[NEIGHBOR_BATCH];
+                        for (int t = 0; t < m; ++t) gs[t] = radial(rs[t]);  // vectorised
+                        for (int t = 0; t < m; ++t)
+                          if (r2s[t] < re2) {
+                            const int j = l.index[k0 + t];
+                            f(j, nv.pos[j] - xi, rs[t], gs[t]);
+                          }
+                      });
     });
     return;
   }

@@ -70,7 +70,7 @@ struct NeighborListFill {
   NeighborView cells;  // without a list
   const float *x, *y, *z;  // FloatPositions, or nullptr
   const std::uint8_t* kind;
-  // Cells that hold fluid (CellHasFluid), or nullptr. A wall particle with no
+  // Cells that hold fluid (CellHasFluid). A wall particle with no
   // fluid in the cells around it gets no list: it stays dry until the next
   // binning (fluid moves at most skin/2 meanwhile, and the cells are at least
   // the radius plus the skin wide), so that no stage needs its neighbours. Its
@@ -85,7 +85,7 @@ struct NeighborListFill {
   MPS_HD void operator()(int i) const {
     int c = 0;
     const bool listed =
-        has_neighbor_list(kind[i]) && (kind[i] != WALL || !wet_cells || any_cell_around(cells, i, wet_cells));
+        has_neighbor_list(kind[i]) && (kind[i] != WALL || any_cell_around(cells, i, wet_cells));
     if (listed && x) {
       c = fill_from_rows(i);
     } else {
@@ -198,22 +198,14 @@ MPS_HD_INLINE void filter_slot(const NeighborView& candidates, int i, real near_
   };
   const auto keep_from = [&](long kb, long ke) {
 #ifndef __CUDA_ARCH__
-    constexpr int BATCH = 16;
-    for (long k0 = kb; k0 < ke; k0 += BATCH) {
-      const int m = ke - k0 < BATCH ? int(ke - k0) : BATCH;
-      real rs[BATCH], fs[BATCH], ss[BATCH];
-      for (int t = 0; t < m; ++t) {
-        const int j = l.index[k0 + t];
-        rs[t] = norm2(candidates.pos[j] - xi);
-        keep(j, rs[t]);
-      }
+    walk_in_batches(l.index, candidates.pos, xi, kb, ke, keep, [&](long, int m, const real*, const real* rs) {
+      real fs[NEIGHBOR_BATCH], ss[NEIGHBOR_BATCH];
       for (int t = 0; t < m; ++t) {  // vectorised
-        const real r = sqrt(rs[t]);
-        fs[t] = first(r);
-        ss[t] = second(r);
+        fs[t] = first(rs[t]);
+        ss[t] = second(rs[t]);
       }
       for (int t = 0; t < m; ++t) sum(fs[t], ss[t]);
-    }
+    });
 #else
     for (long k = kb; k < ke; ++k) {
       const int j = l.index[k];
