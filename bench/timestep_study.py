@@ -29,13 +29,17 @@ from mpsflow.studies import run_or_resume
 
 CASE = "dambreak3d"
 # label: overrides. Δt_max = 0.05 l0 s/m (1 ms) up to Courant 0.2, the default 0.075 l0 at 0.3, 0.1 l0 at 0.4.
+# "one limit": the isolated particles (spray) under the same Courant number as the others, as
+# before time.isolated_courant existed; the default gives them 0.5.
 RUNS = {
-    "C0.1": ["time.courant=0.1", "time.dt=0.001", "output.probe_interval=0.001"],
-    "C0.2": ["time.courant=0.2", "time.dt=0.001", "output.probe_interval=0.001"],
-    "C0.2, γ 0.0099": ["time.courant=0.2", "time.dt=0.001", "output.probe_interval=0.001", "mps.gamma=0.0099"],
+    "C0.1": ["time.courant=0.1", "time.dt=0.001", "output.probe_interval=0.001", "time.isolated_courant=0.1"],
+    "C0.2": ["time.courant=0.2", "time.dt=0.001", "output.probe_interval=0.001", "time.isolated_courant=0.2"],
+    "C0.2, γ 0.0099": ["time.courant=0.2", "time.dt=0.001", "output.probe_interval=0.001", "mps.gamma=0.0099",
+                       "time.isolated_courant=0.2"],
+    "C0.3, one limit": ["time.isolated_courant=0.3"],
+    "C0.3, γ 0.0099, one limit": ["mps.gamma=0.0099", "time.isolated_courant=0.3"],
     "C0.3 (default)": [],
-    "C0.3, γ 0.0099": ["mps.gamma=0.0099"],
-    "C0.4": ["time.courant=0.4", "time.dt=0.002", "output.probe_interval=0.002"],
+    "C0.4": ["time.courant=0.4", "time.dt=0.002", "output.probe_interval=0.002", "time.isolated_courant=0.4"],
 }
 FRONT_TIMES = (0.2, 0.3, 0.4)  # s: before the water reaches the box
 WINDOW = 0.02                  # s: running mean of the probes (the impact's step-to-step noise)

@@ -4,10 +4,10 @@
 
 namespace mps {
 
-std::unique_ptr<Solver> make_cpu_solver(const Params& p, const Grid& g, const InitialState& s, real dt_max,
-                                        real courant, int threads) {
+std::unique_ptr<Solver> make_cpu_solver(const Params& p, const Grid& g, const InitialState& s,
+                                        const StepControl& c, int threads) {
   Cpu::set_threads(threads);
-  return std::make_unique<SolverOn<Cpu>>(p, g, s, dt_max, courant);
+  return std::make_unique<SolverOn<Cpu>>(p, g, s, c);
 }
 
 }  // namespace mps

@@ -12,11 +12,11 @@ std::string cuda_unavailable_reason() {
   return "";
 }
 
-std::unique_ptr<Solver> make_cuda_solver(const Params& p, const Grid& g, const InitialState& s, real dt_max,
-                                         real courant) {
+std::unique_ptr<Solver> make_cuda_solver(const Params& p, const Grid& g, const InitialState& s,
+                                         const StepControl& c) {
   const std::string reason = cuda_unavailable_reason();
   if (!reason.empty()) throw std::runtime_error("CUDA backend unavailable: " + reason);
-  return std::make_unique<SolverOn<Cuda>>(p, g, s, dt_max, courant);
+  return std::make_unique<SolverOn<Cuda>>(p, g, s, c);
 }
 
 }  // namespace mps

@@ -57,7 +57,7 @@ std::unique_ptr<Solver> make_solver(const std::string& backend, const Params& pa
                                     nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu> pressure,
                                     nb::ndarray<const std::uint8_t, nb::ndim<1>, nb::c_contig, nb::device::cpu> kind,
                                     nb::ndarray<const int, nb::ndim<1>, nb::c_contig, nb::device::cpu> id,
-                                    double dt_max, double courant, int threads) {
+                                    double dt_max, double courant, double isolated_courant, int threads) {
   const std::size_t n = pos.shape(0);
   if (vel.shape(0) != n || pressure.shape(0) != n || kind.shape(0) != n || id.shape(0) != n)
     throw std::invalid_argument("particle arrays differ in length");
@@ -69,8 +69,9 @@ std::unique_ptr<Solver> make_solver(const std::string& backend, const Params& pa
   s.id.assign(id.data(), id.data() + n);
   Params p = params;
   complete(p);
-  if (backend == "cpu") return make_cpu_solver(p, grid, s, dt_max, courant, threads);
-  if (backend == "cuda") return make_cuda_solver(p, grid, s, dt_max, courant);
+  const StepControl c{dt_max, courant, isolated_courant};
+  if (backend == "cpu") return make_cpu_solver(p, grid, s, c, threads);
+  if (backend == "cuda") return make_cuda_solver(p, grid, s, c);
   throw std::invalid_argument("unknown backend '" + backend + "' (allowed: cpu, cuda)");
 }
 
@@ -188,5 +189,5 @@ NB_MODULE(_core, m) {
       .def("set_clock", &Solver::set_clock, "time"_a, "step"_a, "removed"_a)
       .def_prop_ro("backend", &Solver::backend);
   m.def("make_solver", &make_solver, "backend"_a, "params"_a, "grid"_a, "pos"_a, "vel"_a, "pressure"_a, "kind"_a,
-        "id"_a, "dt_max"_a, "courant"_a, "threads"_a = 0);
+        "id"_a, "dt_max"_a, "courant"_a, "isolated_courant"_a, "threads"_a = 0);
 }

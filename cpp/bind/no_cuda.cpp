@@ -3,7 +3,7 @@
 
 namespace mps {
 
-std::unique_ptr<Solver> make_cuda_solver(const Params&, const Grid&, const InitialState&, real, real) {
+std::unique_ptr<Solver> make_cuda_solver(const Params&, const Grid&, const InitialState&, const StepControl&) {
   throw std::runtime_error("mpsflow was built without the CUDA backend (nvcc was not found at build time)");
 }
 std::string cuda_unavailable_reason() { return "mpsflow was built without the CUDA backend"; }

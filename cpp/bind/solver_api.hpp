@@ -40,8 +40,7 @@ class Solver {
 template <class Exec>
 class SolverOn final : public Solver {
  public:
-  SolverOn(const Params& p, const Grid& g, const InitialState& s, real dt_max, real courant)
-      : sim_(p, g, s, dt_max, courant) {}
+  SolverOn(const Params& p, const Grid& g, const InitialState& s, const StepControl& c) : sim_(p, g, s, c) {}
   StepInfo step() override { return sim_.step(); }
   const StepInfo& info() const override { return sim_.info(); }
   std::vector<Vec3> positions() const override { return sim_.positions(); }
@@ -74,10 +73,10 @@ class SolverOn final : public Solver {
   Simulation<Exec> sim_;
 };
 
-std::unique_ptr<Solver> make_cpu_solver(const Params&, const Grid&, const InitialState&, real dt_max, real courant,
+std::unique_ptr<Solver> make_cpu_solver(const Params&, const Grid&, const InitialState&, const StepControl&,
                                         int threads);
 // Defined in cuda_solver.cu when the CUDA backend is built.
-std::unique_ptr<Solver> make_cuda_solver(const Params&, const Grid&, const InitialState&, real dt_max, real courant);
+std::unique_ptr<Solver> make_cuda_solver(const Params&, const Grid&, const InitialState&, const StepControl&);
 // Empty string when a GPU is usable, else the reason it is not.
 std::string cuda_unavailable_reason();
 

@@ -37,6 +37,16 @@ struct NeighborStats {
   double mean = 0;
 };
 
+// The time step: dt = min(dt_max, courant l0 / u, isolated_courant l0 / u_iso),
+// u the largest speed of the fluid particles that have a particle of any kind
+// within r_e, u_iso that of the others (spray). The Courant limit keeps
+// interacting particles from moving far against their neighbours in a step;
+// an isolated particle interacts with nothing, so it needs only to stay clear
+// of the others within the step (courant <= 0: a fixed dt = dt_max).
+struct StepControl {
+  real dt_max = 0, courant = 0, isolated_courant = 0;
+};
+
 struct InitialState {
   std::vector<Vec3> pos, vel;
   std::vector<real> pressure;
@@ -61,12 +71,24 @@ struct UnknownMask {
   std::uint8_t* mask;
   MPS_HD void operator()(int i) const { mask[i] = is_unknown(kind[i], surface[i]) ? 1 : 0; }
 };
-struct FluidSpeed2 {
-  const std::uint8_t* kind;
-  const Vec3* vel;
-  MPS_HD real operator()(int i) const {
-    const real s = norm2(vel[i]);
-    return kind[i] == FLUID ? (s == s ? s : real(INFINITY)) : real(0);  // NaN counts as infinite
+// The largest squared speeds of the fluid particles with a particle of any kind
+// within re (connected) and of those without one (isolated).
+struct SpeedPair {
+  real connected, isolated;
+};
+struct MaxPair {
+  MPS_HD SpeedPair operator()(SpeedPair a, SpeedPair b) const {
+    return {a.connected > b.connected ? a.connected : b.connected, a.isolated > b.isolated ? a.isolated : b.isolated};
+  }
+};
+struct FluidSpeeds2 {
+  ParticleView v;
+  real re;
+  MPS_HD SpeedPair operator()(int i) const {
+    if (v.kind[i] != FLUID) return {0, 0};
+    real s = norm2(v.vel[i]);
+    if (!(s == s)) s = real(INFINITY);  // NaN counts as infinite
+    return any_neighbor(v.nb, i, re) ? SpeedPair{s, 0} : SpeedPair{0, s};
   }
 };
 struct Count {
@@ -99,9 +121,8 @@ class Simulation {
   using vec = typename Exec::template vector<T>;
 
  public:
-  // courant <= 0: fixed dt = dt_max; else dt = min(dt_max, courant l0 / max speed).
-  Simulation(const Params& params, const Grid& grid, const InitialState& s, real dt_max, real courant)
-      : p_(params), grid_(grid), dt_max_(dt_max), courant_(courant) {
+  Simulation(const Params& params, const Grid& grid, const InitialState& s, const StepControl& control)
+      : p_(params), grid_(grid), control_(control) {
     if (grid_.h < (largest_radius(p_) + p_.skin) * (1 - 1e-12))
       throw std::invalid_argument("grid cell size is smaller than the largest influence radius plus the skin");
     n_ = int(s.pos.size());
@@ -127,9 +148,10 @@ class Simulation {
   }
 
   StepInfo step() {
-    const real dt = choose_dt();
     info_.rebinned = false;
     stage("neighbor_search", [&] { refresh_neighbors(); });
+    real dt = 0;
+    stage("time_step", [&] { dt = choose_dt(); });
     stage("viscosity_gravity", [&] { predict(dt); });
     stage("collision", [&] { collide(dt); });
     stage("neighbor_search", [&] { refresh_neighbors(); });
@@ -355,7 +377,6 @@ class Simulation {
     return {cnt.n ? cnt.lo : 0, cnt.hi, cnt.n ? double(cnt.sum) / cnt.n : 0.0};
   }
 
-  real max_fluid_speed() { return std::sqrt(Exec::reduce(n_, real(0), sim_detail::FluidSpeed2{kind_.data(), vel_.data()}, Max{})); }
 
   const StepInfo& info() const { return info_; }
   const Params& params() const { return p_; }
@@ -370,13 +391,21 @@ class Simulation {
   void set_removed(long removed) { info_.removed = removed; }
 
  private:
+  // From the current positions and velocities (a resumed run chooses the same).
   real choose_dt() {
-    const real umax = max_fluid_speed();
-    info_.max_speed = umax;
-    if (!std::isfinite(umax)) throw std::runtime_error("non-finite fluid velocity at step " + std::to_string(info_.step));
-    real dt = dt_max_;
-    if (courant_ > 0 && umax > 0) dt = std::fmin(dt_max_, courant_ * p_.l0 / umax);
-    info_.courant = umax * dt / p_.l0;
+    const sim_detail::SpeedPair u2 =
+        Exec::reduce(n_, sim_detail::SpeedPair{0, 0}, sim_detail::FluidSpeeds2{view(), p_.re_n}, sim_detail::MaxPair{});
+    const real u = std::sqrt(u2.connected), u_iso = std::sqrt(u2.isolated);
+    info_.max_speed = std::fmax(u, u_iso);
+    if (!std::isfinite(info_.max_speed))
+      throw std::runtime_error("non-finite fluid velocity at step " + std::to_string(info_.step));
+    const StepControl& c = control_;
+    real dt = c.dt_max;
+    if (c.courant > 0) {
+      if (u > 0) dt = std::fmin(dt, c.courant * p_.l0 / u);
+      if (u_iso > 0) dt = std::fmin(dt, c.isolated_courant * p_.l0 / u_iso);
+    }
+    info_.courant = u * dt / p_.l0;
     return dt;
   }
 
@@ -434,7 +463,7 @@ class Simulation {
 
   Params p_;
   Grid grid_;
-  real dt_max_, courant_;
+  StepControl control_;
   int n_ = 0;
   vec<Vec3> pos_, vel_, vel_star_, tmp_vec_, pos_binned_;
   vec<real> pressure_, pnd_, conc_, rhs_, diag_, tmp_real_;

@@ -78,6 +78,10 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "dt": F("float", required=True, gt=0, unit="s",
                 doc="Fixed time step, or the maximum step when `courant` is set; must be <= `end`."),
         "courant": F("float", None, "Courant number for an adaptive step; unset = fixed `dt`.", gt=0, le=1),
+        "isolated_courant": F("float", 0.5, "Courant number of the isolated fluid particles (spray: no particle "
+                              "within `mps.re_number_density`), which interact with nothing; `courant` holds for "
+                              "the others. At most 0.5 keeps two of them flying at each other beyond the collision "
+                              "distance within a step; equal to `courant`, one limit holds for all.", gt=0, le=0.5),
         "output_interval": F("float", None, "Simulated time between snapshots.", "s", gt=0,
                              default_doc="end / 20"),
     },

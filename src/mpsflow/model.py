@@ -135,7 +135,7 @@ def make_solver(model: Model, backend: str = "cpu", threads: int = 0, state: dic
                              np.ascontiguousarray(state["pressure"], dtype=np.float64),
                              np.ascontiguousarray(state["kind"], dtype=np.uint8),
                              np.ascontiguousarray(state["id"], dtype=np.int32),
-                             t["dt"], courant, threads)
+                             t["dt"], courant, t["isolated_courant"], threads)
 
 
 def solver_at_checkpoint(model: Model, backend: str, threads: int, arrays: dict, meta: dict):
