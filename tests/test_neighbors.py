@@ -73,3 +73,37 @@ def test_particles_leaving_the_domain_are_removed_and_counted():
     assert pos[:, 1].min() >= 0.0 and np.all(np.isfinite(pos))
     # the survivors fell freely (no walls, no pressure below them): y dropped by g t^2 / 2 at most
     assert np.all(pos[:, 1] >= 0.1 - 0.5 * 9.81 * 0.16 ** 2 - 1e-3)
+
+
+def test_number_density_of_a_packing_denser_than_the_exact_lists_hold():
+    """The exact lists' slots start at 64 neighbours: a 3D block packed at 0.72 l0 has 92 neighbours
+    within r_e (no distance at r_e itself), so the number-density pass overflows them and is redone with larger slots. n then
+    equals the brute-force sum of the weight r_e/(0.85 r + 0.15 r_e) - 1 (kernel.hpp) over every
+    particle within r_e."""
+    from scipy.spatial import cKDTree
+    body = "[[fluid_block]]\nmin = [0.0, 0.0, 0.0]\nmax = [0.1, 0.1, 0.1]\n"
+    model = build_model(loads_case(case_text(body, 3)).raw)
+    k = model.particles.kind
+    pos = model.particles.pos * 0.72 + 0.015  # denser, still inside the domain
+    state = {"pos": pos, "vel": np.zeros_like(pos), "pressure": np.zeros(len(k)), "kind": k,
+             "id": np.arange(len(k), dtype=np.int32)}
+    s = make_solver(model, threads=2, state=state)
+    re = model.params.re_n
+    tree = cKDTree(pos)
+    expected = np.zeros(len(k))
+    for i, js in enumerate(tree.query_ball_point(pos, re)):
+        r = np.linalg.norm(pos[js] - pos[i], axis=1)
+        r = r[r > 0]
+        expected[i] = np.sum(re / (0.85 * r + 0.15 * re) - 1)
+    assert max(len(js) for js in tree.query_ball_point(pos, re)) - 1 > 64
+    order = np.argsort(s.ids())
+    np.testing.assert_allclose(s.number_densities()[order], expected, rtol=1e-12)
+    # the exact lists the later stages read are complete: the Laplacian of a spike at one
+    # particle reaches each of its neighbours within r_e,lap and sums to zero
+    ids = s.ids()
+    centre = int(np.argmin(np.linalg.norm(pos - pos.mean(axis=0), axis=1)))
+    spike = (ids == centre).astype(float)
+    lap, _, _ = s.evaluate_operators(spike, np.zeros((len(k), 3)), np.zeros(len(k)))
+    near = tree.query_ball_point(pos[centre], model.params.re_lap)
+    assert np.count_nonzero(lap) == len(near) > 65
+    assert abs(lap.sum()) < 1e-12 * np.abs(lap).max()

@@ -143,17 +143,18 @@ struct ApplyVelocityChange {
 struct NumberDensity {
   NeighborView candidates;  // with the candidate list
   real re, re_far, re_c, c0;
-  long capacity;            // of the exact list's slots (that of the candidates)
+  long capacity;            // of the exact list's slots
   int* near_end;
   int* far_begin;
   int* index;
+  int* count;               // the exact neighbours kept (>= capacity: the slot was too small)
   real* pnd;
   real* conc;
   MPS_HD void operator()(int i) const {
     real s = 0, c = 0;
     const real inv_rc = re_c > 0 ? 1.0 / re_c : 0.0;
     const real r_n = re;
-    filter_slot(
+    count[i] = filter_slot(
         candidates, i, re, re_far, capacity, near_end, far_begin, index, re_c,
         [r_n](real r) { return real(r < r_n) * weight_inside(r, r_n); },
         [inv_rc](real r) {

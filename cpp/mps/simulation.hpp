@@ -249,16 +249,31 @@ class Simulation {
   // n and C at the current positions, from the candidates; in the same pass
   // the exact neighbours within r_e (and r_e,lap) for the stages up to the
   // correction (positions fixed): they then loop over about 0.4 of the
-  // candidates (3D, r_c = 2.6 l0), and every distance test passes.
+  // candidates (3D, r_c = 2.6 l0), and every distance test passes. The exact
+  // list has slots of its own size, adapted as the candidates' are (a pass that
+  // fills one is redone with larger slots; n and C come out the same): in slots
+  // of the candidates' size the stages that read it were 10-20 % slower
+  // (docs/performance.md).
   void number_density() {
     const real far = fmax(p_.re_n, p_.re_lap);
-    const long cap = candidates_.capacity;
-    if (exact_index_.size() < std::size_t(n_) * cap) exact_index_.resize(std::size_t(n_) * cap);
     NeighborView c = cells();
     c.list = candidates_;
-    Exec::for_each(n_, NumberDensity{c, p_.re_n, far, p_.re_c, p_.c0_source, cap, exact_near_end_.data(),
-                                     exact_far_begin_.data(), exact_index_.data(), pnd_.data(), conc_.data()});
-    list_ = NeighborList{exact_near_end_.data(), exact_far_begin_.data(), exact_index_.data(), cap, p_.re_n, far};
+    for (;;) {
+      const long cap = exact_capacity_;
+      if (exact_index_.size() < std::size_t(n_) * cap) exact_index_.resize(std::size_t(n_) * cap);
+      Exec::for_each(n_, NumberDensity{c, p_.re_n, far, p_.re_c, p_.c0_source, cap, exact_near_end_.data(),
+                                       exact_far_begin_.data(), exact_index_.data(), row_count_.data(),
+                                       pnd_.data(), conc_.data()});
+      const int most = Exec::reduce(n_, 0, sim_detail::Count{row_count_.data()}, Max{});
+      const long wanted = long(most * 1.25) + 8;
+      if (most >= cap) {  // a full slot may have lost some (filter_slot)
+        exact_capacity_ = wanted;
+        continue;
+      }
+      if (most * 5 < cap * 3) exact_capacity_ = wanted;
+      list_ = NeighborList{exact_near_end_.data(), exact_far_begin_.data(), exact_index_.data(), cap, p_.re_n, far};
+      return;
+    }
   }
 
   void free_surface() {
@@ -475,6 +490,7 @@ class Simulation {
   vec<int> list_near_end_, list_far_begin_, list_index_;
   long list_capacity_ = 64;  // candidates per particle slot, adapted at each build
   vec<int> exact_near_end_, exact_far_begin_, exact_index_;
+  long exact_capacity_ = 64;  // exact neighbours per slot, adapted at each pass
   NeighborList candidates_, list_;  // list_: the one the stages use (candidates_ or the exact one)
   vec<std::uint32_t> key_, key_sorted_;
   Pcg<Exec> pcg_;

@@ -170,29 +170,36 @@ struct NeighborListFill {
 
 // The same slot layout from a list of candidates (`candidates.list`), keeping
 // those now within the radii: the exact neighbours, for the stages at fixed
-// positions. For every candidate visited, kept or not, sum(first(r), second(r))
-// is called in the list's order; the far part is visited when far_radius or
-// `reach` (the callbacks' radius) exceeds the candidates' near radius.
-// number_density sums its kernels there, so no second pass visits the
-// neighbours. About half of the candidates are kept, at random: the kept ones
-// are written without branches (at both ends of the free place between the near
-// and the far part), the distances compared squared. On the CPU the candidates
-// go in batches, as in for_each_neighbor's radial form: the square roots and
-// first and second over a batch are a loop the compiler vectorises, and sum
-// then adds the same values in the same order (results bitwise unchanged).
+// positions, in slots of their own `capacity` (about 0.4 of the candidates':
+// the stages then read the lists from fewer cache lines). For every candidate
+// visited, kept or not, sum(first(r), second(r)) is called in the list's order;
+// the far part is visited when far_radius or `reach` (the callbacks' radius)
+// exceeds the candidates' near radius. number_density sums its kernels there,
+// so no second pass visits the neighbours. About half of the candidates are
+// kept, at random: the kept ones are written without branches (at both ends of
+// the free place between the near and the far part), the distances compared
+// squared. Returns the number kept; from `capacity` on the slot was too small
+// (its places were overwritten) and the caller redoes the pass with larger
+// slots. On the CPU the candidates go in batches, as in for_each_neighbor's
+// radial form: the square roots and first and second over a batch are a loop
+// the compiler vectorises, and sum then adds the same values in the same order
+// (results bitwise unchanged).
 template <class First, class Second, class Sum>
-MPS_HD_INLINE void filter_slot(const NeighborView& candidates, int i, real near_radius, real far_radius, long capacity,
+MPS_HD_INLINE int filter_slot(const NeighborView& candidates, int i, real near_radius, real far_radius, long capacity,
                                int* near_end, int* far_begin, int* index, real reach, First&& first,
                                Second&& second, Sum&& sum) {
   const NeighborList& l = candidates.list;
   const real near2 = near_radius * near_radius, far2 = far_radius * far_radius;
   const Vec3 xi = candidates.pos[i];
   int* const slot = index;
-  long a = long(i) * capacity, b = a + capacity;
+  const long begin = long(i) * capacity, last = begin + capacity - 1;
+  long a = begin, b = begin + capacity;
   const auto keep = [&](int j, real r2) {
     const bool near = r2 < near2, kept = r2 < far2;
-    slot[a] = j;  // the candidates fit, so a free place lies between the ends
-    if (near2 != far2) slot[b - 1] = j;
+    // While fewer than `capacity` are kept, a free place lies between the ends;
+    // past that the writes stay in the slot (the pass is then redone).
+    slot[a < last ? a : last] = j;
+    if (near2 != far2) slot[b - 1 > begin ? b - 1 : begin] = j;
     a += near;
     b -= kept & !near;
   };
@@ -219,6 +226,7 @@ MPS_HD_INLINE void filter_slot(const NeighborView& candidates, int i, real near_
   for_each_list_range(l, i, fmax(far_radius, reach), keep_from);
   near_end[i] = int(a);
   far_begin[i] = int(b);
+  return int(a - begin + (begin + capacity - b));
 }
 
 }  // namespace mps
