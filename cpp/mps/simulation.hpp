@@ -81,14 +81,16 @@ struct MaxPair {
     return {a.connected > b.connected ? a.connected : b.connected, a.isolated > b.isolated ? a.isolated : b.isolated};
   }
 };
+// A particle with s <= slow2 cannot set either limit (its steps would exceed
+// dt_max), so it is counted as connected without the neighbour test.
 struct FluidSpeeds2 {
   ParticleView v;
-  real re;
+  real re, slow2;
   MPS_HD SpeedPair operator()(int i) const {
     if (v.kind[i] != FLUID) return {0, 0};
     real s = norm2(v.vel[i]);
     if (!(s == s)) s = real(INFINITY);  // NaN counts as infinite
-    return any_neighbor(v.nb, i, re) ? SpeedPair{s, 0} : SpeedPair{0, s};
+    return s <= slow2 || any_neighbor(v.nb, i, re) ? SpeedPair{s, 0} : SpeedPair{0, s};
   }
 };
 struct Count {
@@ -224,7 +226,7 @@ class Simulation {
                                           row_count_.data()});
       const int most = Exec::reduce(n_, 0, sim_detail::Count{row_count_.data()}, Max{});
       const long wanted = long(most * 1.25) + 8;  // a margin over the largest count
-      if (most > cap) {  // overflowed: build again
+      if (most > cap - NeighborListFill::SLACK) {  // overflowed: build again
         list_capacity_ = wanted;
         continue;
       }
@@ -392,7 +394,6 @@ class Simulation {
     return {cnt.n ? cnt.lo : 0, cnt.hi, cnt.n ? double(cnt.sum) / cnt.n : 0.0};
   }
 
-
   const StepInfo& info() const { return info_; }
   const Params& params() const { return p_; }
   const Grid& grid() const { return grid_; }
@@ -408,13 +409,15 @@ class Simulation {
  private:
   // From the current positions and velocities (a resumed run chooses the same).
   real choose_dt() {
-    const sim_detail::SpeedPair u2 =
-        Exec::reduce(n_, sim_detail::SpeedPair{0, 0}, sim_detail::FluidSpeeds2{view(), p_.re_n}, sim_detail::MaxPair{});
+    const StepControl& c = control_;
+    const real slow = c.courant > 0 ? std::fmin(c.courant, c.isolated_courant) * p_.l0 / c.dt_max : real(INFINITY);
+    const sim_detail::SpeedPair u2 = Exec::reduce(n_, sim_detail::SpeedPair{0, 0},
+                                                  sim_detail::FluidSpeeds2{view(), p_.re_n, slow * slow},
+                                                  sim_detail::MaxPair{});
     const real u = std::sqrt(u2.connected), u_iso = std::sqrt(u2.isolated);
     info_.max_speed = std::fmax(u, u_iso);
     if (!std::isfinite(info_.max_speed))
       throw std::runtime_error("non-finite fluid velocity at step " + std::to_string(info_.step));
-    const StepControl& c = control_;
     real dt = c.dt_max;
     if (c.courant > 0) {
       if (u > 0) dt = std::fmin(dt, c.courant * p_.l0 / u);

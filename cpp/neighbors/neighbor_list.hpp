@@ -15,16 +15,20 @@
 namespace mps {
 
 #ifdef MPS_SSE2_PICK
-// For each 4-bit mask: the positions of its set bits in order (then 0), and
-// their number. A group of four distances is then picked with one compare, one
-// table row and one store, without branches.
+// For each 4-bit mask: the positions of its set bits in order (then 0), the
+// same in reverse order at the row's end (0 before them), and their number. A
+// group of four distances is then picked with one compare, one table row and
+// one store, without branches.
 struct PickTable {
   alignas(16) int position[16][4];
+  alignas(16) int reversed[16][4];
   int count[16];
-  constexpr PickTable() : position{}, count{} {
-    for (int m = 0; m < 16; ++m)
+  constexpr PickTable() : position{}, reversed{}, count{} {
+    for (int m = 0; m < 16; ++m) {
       for (int b = 0; b < 4; ++b)
         if (m >> b & 1) position[m][count[m]++] = b;
+      for (int k = 0; k < count[m]; ++k) reversed[m][3 - k] = position[m][k];
+    }
   }
 };
 inline constexpr PickTable PICK_TABLE{};
@@ -66,6 +70,10 @@ struct NeighborListFill {
   // FLOAT_MARGIN (the radii's widening, in cells) by a factor of two.
   static constexpr int FLOAT_CELLS = 2000;
   static constexpr real FLOAT_MARGIN = 1e-3;
+  // Free places a slot keeps: the float scan writes groups of four at both
+  // ends of the free place, so a build whose largest count comes within this
+  // of the capacity is redone with larger slots.
+  static constexpr int SLACK = 8;
 
   NeighborView cells;  // without a list
   const float *x, *y, *z;  // FloatPositions, or nullptr
@@ -101,11 +109,13 @@ struct NeighborListFill {
 
   // Per chunk of a row of cells, the squared distances in single precision (a
   // loop the compiler vectorises), then the kept ones picked without branches
-  // (which are kept is random: branches would mispredict; with SSE2 four at a
-  // time, PickTable) and written, in one block where there is one radius. The radii
-  // are widened by FLOAT_MARGIN cells, so the list is a superset of the
-  // candidates and holds every one within near_radius among the near ones;
-  // the stages test the exact distances.
+  // (which are kept is random: branches would mispredict): with SSE2 four at a
+  // time (PickTable), the near ones stored to the front of the free place in
+  // scan order and the far ones to its back in reverse order, each store a
+  // whole group whose unused lanes fall in the free place (SLACK); else one at
+  // a time into a buffer, then split. The radii are widened by FLOAT_MARGIN
+  // cells, so the list is a superset of the candidates and holds every one
+  // within near_radius among the near ones; the stages test the exact distances.
   MPS_HD int fill_from_rows(int i) const {
     constexpr int CHUNK = 64;
     const real w = FLOAT_MARGIN * cells.grid.h;
@@ -125,40 +135,45 @@ struct NeighborListFill {
         }
         for (int k = m; k < ((m + 3) & ~3); ++k) r2[k] = far2;  // to whole groups of 4: never kept
         if (i >= j0 && i < j0 + m) r2[i - j0] = far2;  // not its own neighbour
-        alignas(16) int kept[CHUNK + 4];  // the kept candidates' j
-        int n = 0;
 #ifdef MPS_SSE2_PICK
-        const __m128 limit = _mm_set1_ps(far2);
+        const __m128 far_limit = _mm_set1_ps(far2), near_limit = _mm_set1_ps(near2);
+        long na = a, fb = b;  // locals: in registers, not behind the closure's references
+        int n = 0;
         for (int k = 0; k < m; k += 4) {
-          const int mask = _mm_movemask_ps(_mm_cmplt_ps(_mm_load_ps(r2 + k), limit));
-          const __m128i at = _mm_load_si128(reinterpret_cast<const __m128i*>(PICK_TABLE.position[mask]));
-          _mm_storeu_si128(reinterpret_cast<__m128i*>(kept + n), _mm_add_epi32(at, _mm_set1_epi32(j0 + k)));
-          n += PICK_TABLE.count[mask];
+          const __m128 d = _mm_load_ps(r2 + k);
+          const int kept = _mm_movemask_ps(_mm_cmplt_ps(d, far_limit));
+          const int near = _mm_movemask_ps(_mm_cmplt_ps(d, near_limit)) & kept, far = kept & ~near;
+          if (fb - na >= SLACK) {  // else overflowed: only counted
+            const __m128i at = _mm_set1_epi32(j0 + k);
+            const __m128i* pn = reinterpret_cast<const __m128i*>(PICK_TABLE.position[near]);
+            const __m128i* pf = reinterpret_cast<const __m128i*>(PICK_TABLE.reversed[far]);
+            _mm_storeu_si128(reinterpret_cast<__m128i*>(slot + na), _mm_add_epi32(_mm_load_si128(pn), at));
+            _mm_storeu_si128(reinterpret_cast<__m128i*>(slot + fb - 4), _mm_add_epi32(_mm_load_si128(pf), at));
+            na += PICK_TABLE.count[near];
+            fb -= PICK_TABLE.count[far];
+          }
+          n += PICK_TABLE.count[kept];
         }
+        a = na;
+        b = fb;
 #else
+        int kept[CHUNK];  // the kept candidates' j
+        int n = 0;
         for (int k = 0; k < m; ++k) {
           kept[n] = j0 + k;
           n += r2[k] < far2;
         }
-#endif
-        const int room = c < capacity ? int(capacity - c) : 0;  // overflowed: only counted
+        const int room = c + SLACK <= capacity ? int(capacity - c) : 0;  // overflowed: only counted
         const int put = n < room ? n : room;
-        if (near2 == far2) {  // one radius: every kept candidate is a near one
-          for (int t = 0; t < put; ++t) slot[a + t] = kept[t];
-          a += put;
-        } else {  // written at both ends, the free place between them absorbs the other copy
-          long na = a, fb = b;  // locals: in registers, not behind the closure's references
-          for (int t = 0; t < put; ++t) {
-            const int j = kept[t];
-            const bool near = r2[j - j0] < near2;
-            slot[na] = j;
-            slot[fb - 1] = j;
-            na += near;
-            fb -= !near;
-          }
-          a = na;
-          b = fb;
+        for (int t = 0; t < put; ++t) {  // written at both ends, the free place between them absorbs the other copy
+          const int j = kept[t];
+          const bool near = r2[j - j0] < near2;
+          slot[a] = j;
+          slot[b - 1] = j;
+          a += near;
+          b -= !near;
         }
+#endif
         c += n;
       }
     });
