@@ -16,9 +16,9 @@ namespace mps {
 
 #ifdef MPS_SSE2_PICK
 // For each 4-bit mask: the positions of its set bits in order (then 0), the
-// same in reverse order at the row's end (0 before them), and their number. A
-// group of four distances is then picked with one compare, one table row and
-// one store, without branches.
+// same in reverse order at the row's end (0 before them), and their number. The
+// kept ones of a group of four distances are then picked with a compare, a
+// table row and a store, without branches.
 struct PickTable {
   alignas(16) int position[16][4];
   alignas(16) int reversed[16][4];
