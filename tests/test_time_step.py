@@ -9,7 +9,7 @@ from mpsflow.model import build_model, make_solver
 
 L0 = 0.01
 BODY = ("[[fluid_block]]\nmin = [0.0, 0.0]\nmax = [0.1, 0.1]\n"
-          "[domain]\nmin = [-0.1, -0.1]\nmax = [0.4, 0.3]\n")
+        "[domain]\nmin = [-0.1, -0.1]\nmax = [0.4, 0.3]\n")
 
 
 def first_dt(lone_at, lone_speed, overrides=()):

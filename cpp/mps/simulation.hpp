@@ -82,7 +82,8 @@ struct MaxPair {
   }
 };
 // A particle with s <= slow2 cannot set either limit (its steps would exceed
-// dt_max), so it is counted as connected without the neighbour test.
+// dt_max), so it is counted as connected without the neighbour loop; the few
+// faster ones look at their neighbours.
 struct FluidSpeeds2 {
   ParticleView v;
   real re, slow2;
@@ -90,7 +91,9 @@ struct FluidSpeeds2 {
     if (v.kind[i] != FLUID) return {0, 0};
     real s = norm2(v.vel[i]);
     if (!(s == s)) s = real(INFINITY);  // NaN counts as infinite
-    return s <= slow2 || any_neighbor(v.nb, i, re) ? SpeedPair{s, 0} : SpeedPair{0, s};
+    bool connected = s <= slow2;
+    if (!connected) for_each_neighbor(v.nb, i, re, [&](int, Vec3, real) { connected = true; });
+    return connected ? SpeedPair{s, 0} : SpeedPair{0, s};
   }
 };
 struct Count {
@@ -218,21 +221,33 @@ class Simulation {
       Exec::for_each(n_, FloatPositions{grid_, pos_.data(), f, f + n_, f + 2 * n_});
       fx = f; fy = f + n_; fz = f + 2 * n_;
     }
-    for (;;) {
-      const long cap = list_capacity_;
-      if (list_index_.size() < std::size_t(n_) * cap) list_index_.resize(std::size_t(n_) * cap);
-      Exec::for_each(n_, NeighborListFill{cells(), fx, fy, fz, kind_.data(), wet_cells_.data(), near, far, cap,
+    const long cap = fill_slots(list_capacity_, NeighborListFill::SLACK, list_index_, [&](long slots) {
+      Exec::for_each(n_, NeighborListFill{cells(), fx, fy, fz, kind_.data(), wet_cells_.data(), near, far, slots,
                                           list_near_end_.data(), list_far_begin_.data(), list_index_.data(),
                                           row_count_.data()});
+    });
+    candidates_ = list_ = NeighborList{list_near_end_.data(), list_far_begin_.data(), list_index_.data(), cap, near, far};
+  }
+
+  // Slots of `capacity` per particle in `index`, filled by fill(cap), which
+  // writes each particle's count to row_count_; while the largest comes within
+  // `slack` of the capacity the slots were too small, and the fill is redone
+  // with larger ones. The capacity keeps a margin over the largest count (and
+  // shrinks, for the next fill, when it is far too large). Returns the one used.
+  template <class Fill>
+  long fill_slots(long& capacity, int slack, vec<int>& index, Fill&& fill) {
+    for (;;) {
+      const long cap = capacity;
+      if (index.size() < std::size_t(n_) * cap) index.resize(std::size_t(n_) * cap);
+      fill(cap);
       const int most = Exec::reduce(n_, 0, sim_detail::Count{row_count_.data()}, Max{});
-      const long wanted = long(most * 1.25) + 8;  // a margin over the largest count
-      if (most > cap - NeighborListFill::SLACK) {  // overflowed: build again
-        list_capacity_ = wanted;
+      const long wanted = long(most * 1.25) + 8;
+      if (most > cap - slack) {
+        capacity = wanted;
         continue;
       }
-      candidates_ = list_ = NeighborList{list_near_end_.data(), list_far_begin_.data(), list_index_.data(), cap, near, far};
-      if (most * 5 < cap * 3) list_capacity_ = wanted;  // far too large: smaller from the next build on
-      return;
+      if (most * 5 < cap * 3) capacity = wanted;
+      return cap;
     }
   }
 
@@ -260,22 +275,13 @@ class Simulation {
     const real far = fmax(p_.re_n, p_.re_lap);
     NeighborView c = cells();
     c.list = candidates_;
-    for (;;) {
-      const long cap = exact_capacity_;
-      if (exact_index_.size() < std::size_t(n_) * cap) exact_index_.resize(std::size_t(n_) * cap);
-      Exec::for_each(n_, NumberDensity{c, p_.re_n, far, p_.re_c, p_.c0_source, cap, exact_near_end_.data(),
+    // slack 1: filter_slot's count reaching the capacity means a full slot that may have lost some
+    const long cap = fill_slots(exact_capacity_, 1, exact_index_, [&](long slots) {
+      Exec::for_each(n_, NumberDensity{c, p_.re_n, far, p_.re_c, p_.c0_source, slots, exact_near_end_.data(),
                                        exact_far_begin_.data(), exact_index_.data(), row_count_.data(),
                                        pnd_.data(), conc_.data()});
-      const int most = Exec::reduce(n_, 0, sim_detail::Count{row_count_.data()}, Max{});
-      const long wanted = long(most * 1.25) + 8;
-      if (most >= cap) {  // a full slot may have lost some (filter_slot)
-        exact_capacity_ = wanted;
-        continue;
-      }
-      if (most * 5 < cap * 3) exact_capacity_ = wanted;
-      list_ = NeighborList{exact_near_end_.data(), exact_far_begin_.data(), exact_index_.data(), cap, p_.re_n, far};
-      return;
-    }
+    });
+    list_ = NeighborList{exact_near_end_.data(), exact_far_begin_.data(), exact_index_.data(), cap, p_.re_n, far};
   }
 
   void free_surface() {

@@ -192,24 +192,6 @@ MPS_HD_INLINE void for_each_cell_neighbor(const NeighborView& nv, int i, real re
   });
 }
 
-// Whether some particle j != i lies within re of i (the search ends at the first).
-MPS_HD_INLINE bool any_neighbor(const NeighborView& nv, int i, real re) {
-  const NeighborList& l = nv.list;
-  const Vec3 xi = nv.pos[i];
-  const real re2 = re * re;
-  bool found = false;
-  if (l.index && re <= l.far_radius) {
-    for_each_list_range(l, i, re, [&](long kb, long ke) {
-      for (long k = kb; k < ke && !found; ++k) found = norm2(nv.pos[l.index[k]] - xi) < re2;
-    });
-    return found;
-  }
-  for_each_cell_row(nv, i, [&](int jb, int je) {
-    for (int j = jb; j < je && !found; ++j) found = j != i && norm2(nv.pos[j] - xi) < re2;
-  });
-  return found;
-}
-
 // Same loop around an arbitrary point (probes, gauges); no particle is skipped.
 template <class F>
 MPS_HD_INLINE void for_each_near_point(const NeighborView& nv, Vec3 x, real re, F&& f) {
