@@ -24,13 +24,29 @@ def test_lattice_neighbour_counts(dim, expected):
     assert hi_ == expected and 0 < lo < expected and lo <= mean <= hi_
 
 
+SCANS = ["avx512", "sse"]
+
+
+def use_scan(monkeypatch, scan):
+    """The CPU list build's float scan: AVX-512 (where the CPU has it) or SSE2 (MPSFLOW_SIMD=sse)."""
+    monkeypatch.delenv("MPSFLOW_SIMD", raising=False)
+    if scan == "avx512" and not _core.avx512_scan_available():
+        pytest.skip("this CPU has no AVX-512F: the list build takes its SSE2 scan")
+    if scan == "sse":
+        monkeypatch.setenv("MPSFLOW_SIMD", "sse")
+        assert not _core.avx512_scan_available()
+
+
 @pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("grid", ["compact", "over 2000 cells across"])
-def test_neighbour_list_is_complete_on_a_disordered_block(dim, grid):
-    """The neighbour counts within the list's radius (r_e + skin) of a jittered
-    block equal a brute-force count: with the CPU's single-precision cell scan (compact grid) and with
-    the double-precision one (a grid too wide for float positions)."""
+@pytest.mark.parametrize("scan", SCANS)
+def test_neighbour_list_is_complete_on_a_disordered_block(dim, grid, scan, monkeypatch):
+    """The neighbour counts within the list's radius (r_e + skin) of a jittered block, read from
+    the candidate lists and from a cell scan, equal a brute-force count: with the CPU's
+    single-precision cell scan (compact grid; AVX-512 and SSE2) and with the double-precision one
+    (a grid too wide for float positions)."""
     from scipy.spatial import cKDTree
+    use_scan(monkeypatch, scan)
     n = 10 if dim == 2 else 6
     hi = ", ".join([str(n * 0.01)] * dim)
     body = f"[[fluid_block]]\nmin = [{', '.join(['0.0'] * dim)}]\nmax = [{hi}]\n"
@@ -46,7 +62,29 @@ def test_neighbour_list_is_complete_on_a_disordered_block(dim, grid):
     s = make_solver(model, threads=2, state=state)
     re = (model.params.re_n + model.params.skin) * (1 - 1e-9)  # the list's own radius (without: the skin hides gaps)
     counts = np.array([len(c) - 1 for c in cKDTree(pos).query_ball_point(pos, re * (1 - 1e-12))])
-    assert s.neighbor_stats(re) == (counts.min(), pytest.approx(counts.mean(), rel=1e-12), counts.max())
+    expected = (counts.min(), pytest.approx(counts.mean(), rel=1e-12), counts.max())
+    assert s.neighbor_stats(re, from_list=True) == expected
+    assert s.neighbor_stats(re) == expected
+
+
+def test_avx512_and_sse_scans_give_the_same_run(monkeypatch):
+    """The two float scans fill the lists in the same order: a 3D dam break binned at every step
+    ends bitwise the same (positions and pressures)."""
+    if not _core.avx512_scan_available():
+        pytest.skip("this CPU has no AVX-512F: the list build takes its SSE2 scan only")
+    body = ("[[container]]\nname = \"tank\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.3, 0.1, 0.2]\nopen = [\"+z\"]\n"
+            "[[fluid_block]]\nmin = [0.01, 0.01, 0.01]\nmax = [0.1, 0.09, 0.12]\n")
+    runs = []
+    for scan in SCANS:
+        use_scan(monkeypatch, scan)
+        model, s = solver_for(body, 3, dt=1e-3)
+        for _ in range(8):
+            s.request_rebin()
+            s.step()
+        assert s.binnings() >= 9
+        runs.append((s.positions(), s.pressures()))
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
 
 
 def test_degenerate_grid_is_refused():

@@ -141,6 +141,8 @@ NB_MODULE(_core, m) {
   });
   m.def("weight", &weight, "r"_a, "re"_a);
   m.def("cuda_unavailable_reason", &cuda_unavailable_reason);
+  m.def("avx512_scan_available", &avx512_scan_available,
+        "Whether the CPU's neighbour-list build takes its AVX-512 scan (MPSFLOW_SIMD=sse: the SSE2 one).");
 
   nb::class_<Solver>(m, "Solver")
       .def("step",
@@ -182,10 +184,13 @@ NB_MODULE(_core, m) {
       .def("binnings", &Solver::binnings, "Times the particles were binned (neighbour lists rebuilt).")
       .def("request_rebin", &Solver::request_rebin, "Bin at the start of the next step (after a checkpoint).")
       .def("neighbor_stats",
-           [](Solver& s, double re) {
-             const NeighborStats st = s.neighbor_stats(re);
+           [](Solver& s, double re, bool from_list) {
+             const NeighborStats st = s.neighbor_stats(re, from_list);
              return std::make_tuple(st.min, st.mean, st.max);
-           })
+           },
+           "re"_a, "from_list"_a = false,
+           "(min, mean, max) neighbours within re of the fluid and wall particles: from a cell scan, or from "
+           "the candidate lists")
       .def("set_clock", &Solver::set_clock, "time"_a, "step"_a, "removed"_a)
       .def_prop_ro("backend", &Solver::backend);
   m.def("make_solver", &make_solver, "backend"_a, "params"_a, "grid"_a, "pos"_a, "vel"_a, "pressure"_a, "kind"_a,

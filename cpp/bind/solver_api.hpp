@@ -29,7 +29,7 @@ class Solver {
   virtual long ppe_iterations_total() const = 0;
   virtual long binnings() const = 0;
   virtual void request_rebin() = 0;
-  virtual NeighborStats neighbor_stats(real re) = 0;
+  virtual NeighborStats neighbor_stats(real re, bool from_list) = 0;
   virtual void evaluate_operators(const std::vector<real>& scalar, const std::vector<Vec3>& vector,
                                   const std::vector<real>& pressure, std::vector<real>& lap,
                                   std::vector<real>& div, std::vector<Vec3>& grad) = 0;
@@ -57,7 +57,9 @@ class SolverOn final : public Solver {
   long ppe_iterations_total() const override { return sim_.ppe_iterations_total(); }
   long binnings() const override { return sim_.binnings(); }
   void request_rebin() override { sim_.request_rebin(); }
-  NeighborStats neighbor_stats(real re) override { return sim_.neighbor_stats(re); }
+  NeighborStats neighbor_stats(real re, bool from_list) override {
+    return sim_.neighbor_stats(re, from_list);
+  }
   void evaluate_operators(const std::vector<real>& scalar, const std::vector<Vec3>& vector,
                           const std::vector<real>& pressure, std::vector<real>& lap, std::vector<real>& div,
                           std::vector<Vec3>& grad) override {

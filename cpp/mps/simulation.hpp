@@ -224,7 +224,7 @@ class Simulation {
     const long cap = fill_slots(list_capacity_, NeighborListFill::SLACK, list_index_, [&](long slots) {
       Exec::for_each(n_, NeighborListFill{cells(), fx, fy, fz, kind_.data(), wet_cells_.data(), near, far, slots,
                                           list_near_end_.data(), list_far_begin_.data(), list_index_.data(),
-                                          row_count_.data()});
+                                          row_count_.data(), fx && avx512_scan_available()});
     });
     candidates_ = list_ = NeighborList{list_near_end_.data(), list_far_begin_.data(), list_index_.data(), cap, near, far};
   }
@@ -241,7 +241,7 @@ class Simulation {
       if (index.size() < std::size_t(n_) * cap) index.resize(std::size_t(n_) * cap);
       fill(cap);
       const int most = Exec::reduce(n_, 0, sim_detail::Count{row_count_.data()}, Max{});
-      const long wanted = long(most * 1.25) + 8;
+      const long wanted = long(most * 1.25) + slack + 8;
       if (most > cap - slack) {
         capacity = wanted;
         continue;
@@ -392,8 +392,12 @@ class Simulation {
 
   // Neighbour counts within re of fluid and wall particles (from the cells:
   // dry walls have no list).
-  NeighborStats neighbor_stats(real re) {
-    Exec::for_each(n_, CountNeighbors{cells(), kind_.data(), re, row_count_.data()});
+  // Neighbour counts within re from a cell scan, or from the candidate lists
+  // (from_list; a dry wall then counts none): the lists' tests compare both.
+  NeighborStats neighbor_stats(real re, bool from_list) {
+    NeighborView v = cells();
+    if (from_list) v.list = candidates_;
+    Exec::for_each(n_, CountNeighbors{v, kind_.data(), re, row_count_.data()});
     const int* c = row_count_.data();
     const std::uint8_t* k = kind_.data();
     const auto cnt = Exec::reduce(n_, sim_detail::Triple{1 << 30, 0, 0, 0}, sim_detail::CountStat{c, k}, sim_detail::MergeTriple{});
