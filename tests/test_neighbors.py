@@ -28,10 +28,10 @@ SCANS = ["avx512", "sse"]
 
 
 def use_scan(monkeypatch, scan):
-    """The CPU list build's float scan: AVX-512 (where the CPU has it) or SSE2 (MPSFLOW_SIMD=sse)."""
+    """The CPU list build's float scan: AVX-512 (in a build for AVX-512 CPUs) or SSE2 (MPSFLOW_SIMD=sse)."""
     monkeypatch.delenv("MPSFLOW_SIMD", raising=False)
     if scan == "avx512" and not _core.avx512_scan_available():
-        pytest.skip("this CPU has no AVX-512F: the list build takes its SSE2 scan")
+        pytest.skip(f"built for -march={_core.cpu_arch()!r}, without AVX-512: the list build has its SSE2 scan only")
     if scan == "sse":
         monkeypatch.setenv("MPSFLOW_SIMD", "sse")
         assert not _core.avx512_scan_available()
@@ -71,7 +71,7 @@ def test_avx512_and_sse_scans_give_the_same_run(monkeypatch):
     """The two float scans fill the lists in the same order: a 3D dam break binned at every step
     ends bitwise the same (positions and pressures)."""
     if not _core.avx512_scan_available():
-        pytest.skip("this CPU has no AVX-512F: the list build takes its SSE2 scan only")
+        pytest.skip(f"built for -march={_core.cpu_arch()!r}, without AVX-512: the list build has its SSE2 scan only")
     body = ("[[container]]\nname = \"tank\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.3, 0.1, 0.2]\nopen = [\"+z\"]\n"
             "[[fluid_block]]\nmin = [0.01, 0.01, 0.01]\nmax = [0.1, 0.09, 0.12]\n")
     runs = []

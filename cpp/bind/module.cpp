@@ -142,7 +142,10 @@ NB_MODULE(_core, m) {
   m.def("weight", &weight, "r"_a, "re"_a);
   m.def("cuda_unavailable_reason", &cuda_unavailable_reason);
   m.def("avx512_scan_available", &avx512_scan_available,
-        "Whether the CPU's neighbour-list build takes its AVX-512 scan (MPSFLOW_SIMD=sse: the SSE2 one).");
+        "Whether the CPU's neighbour-list build takes its AVX-512 scan: in a build for AVX-512 CPUs, unless "
+        "MPSFLOW_SIMD=sse asks for the SSE2 one.");
+  m.def("cpu_arch", [] { return std::string(MPSFLOW_CPU_ARCH); },
+        "The -march the CPU code was built for (CMake's MPSFLOW_CPU_ARCH; empty: the compiler's default).");
 
   nb::class_<Solver>(m, "Solver")
       .def("step",

@@ -11,7 +11,7 @@
 #include <emmintrin.h>
 #define MPS_SSE2_PICK 1
 #endif
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__CUDACC__)
+#if defined(__AVX512F__) && !defined(__CUDACC__)  // a build for AVX-512 CPUs (CMake's MPSFLOW_CPU_ARCH)
 #include <immintrin.h>
 #include <cstdlib>
 #include <cstring>
@@ -41,14 +41,12 @@ inline constexpr PickTable PICK_TABLE{};
 #endif
 
 #ifdef MPS_AVX512_PICK
-// Whether the list build may take its AVX-512 scan (fill_from_rows_avx512):
-// when the CPU has AVX-512F, unless MPSFLOW_SIMD=sse asks for the SSE2 scan
-// (the same lists; for tests and comparisons). Read at every build.
+// Whether the list build takes its AVX-512 scan (fill_from_rows_avx512): in a
+// build for AVX-512, unless MPSFLOW_SIMD=sse asks for the SSE2 scan (the same
+// lists; for tests and comparisons). Read at every build.
 inline bool avx512_scan_available() {
   const char* simd = std::getenv("MPSFLOW_SIMD");
-  if (simd && std::strcmp(simd, "sse") == 0) return false;
-  static const bool has = __builtin_cpu_supports("avx512f");
-  return has;
+  return !(simd && std::strcmp(simd, "sse") == 0);
 }
 #else
 inline bool avx512_scan_available() { return false; }
@@ -211,12 +209,12 @@ struct NeighborListFill {
 #ifdef MPS_AVX512_PICK
   // fill_from_rows with AVX-512 (bitwise the same slot): sixteen candidates at
   // a time, their squared distances in registers (multiplied and added as the
-  // SSE2 scan does, no fused multiply-add) and the kept ones packed with one
+  // SSE2 scan does: the build forms no fused multiply-adds) and the kept ones packed with one
   // compress per part: the near ones stored at the front in scan order, the
   // far ones reversed and stored before the back, each with a masked store of
   // just its lanes (both within the free place, which holds at least SLACK).
   // dambreak3d from t = 1.0 s, 2 threads: neighbour search 44 -> 22 ms a step.
-  __attribute__((target("avx512f"), optimize("fp-contract=off"))) int fill_from_rows_avx512(int i) const {
+  int fill_from_rows_avx512(int i) const {
     const real w = FLOAT_MARGIN * cells.grid.h;
     const __m512 near2 = _mm512_set1_ps(float((near_radius + w) * (near_radius + w)));
     const __m512 far2 = _mm512_set1_ps(float((far_radius + w) * (far_radius + w)));
@@ -227,13 +225,9 @@ struct NeighborListFill {
     int* const slot = index;
     long a = long(i) * capacity, b = a + capacity;
     int c = 0;
-    int rows[9][2], nrows = 0;  // the rows first: a lambda would not get this function's target
     for_each_cell_row(cells, i, [&](int jb, int je) {
-      rows[nrows][0] = jb;
-      rows[nrows++][1] = je;
-    });
-    for (int row = 0; row < nrows; ++row) {
-      const int jb = rows[row][0], je = rows[row][1];
+      long na = a, fb = b;  // locals: in registers, not behind the closure's references
+      int n = 0;
       for (int j0 = jb; j0 < je; j0 += 16) {
         __mmask16 valid = je - j0 >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << (je - j0)) - 1);
         if (i >= j0 && i < j0 + 16) valid &= __mmask16(~(1u << (i - j0)));  // not its own neighbour
@@ -245,19 +239,22 @@ struct NeighborListFill {
         const __mmask16 kept = _mm512_mask_cmp_ps_mask(valid, r2, far2, _CMP_LT_OQ);
         const __mmask16 near = _mm512_mask_cmp_ps_mask(kept, r2, near2, _CMP_LT_OQ);
         const __mmask16 far = __mmask16(kept & ~near);
-        if (b - a >= SLACK) {  // else overflowed: only counted
+        if (fb - na >= SLACK) {  // else overflowed: only counted
           const __m512i j = _mm512_add_epi32(lane, _mm512_set1_epi32(j0));
           const int n_near = __builtin_popcount(near), n_far = __builtin_popcount(far);
-          _mm512_mask_storeu_epi32(slot + a, __mmask16((1u << n_near) - 1), _mm512_maskz_compress_epi32(near, j));
-          // the far ones packed, then reversed into the top lanes: stored at [b - n_far, b)
+          _mm512_mask_storeu_epi32(slot + na, __mmask16((1u << n_near) - 1), _mm512_maskz_compress_epi32(near, j));
+          // the far ones packed, then reversed into the top lanes: stored at [fb - n_far, fb)
           const __m512i f = _mm512_maskz_permutexvar_epi32(__mmask16(0xFFFF), reverse, _mm512_maskz_compress_epi32(far, j));
-          _mm512_mask_storeu_epi32(slot + b - 16, __mmask16(0xFFFF0000u >> n_far), f);
-          a += n_near;
-          b -= n_far;
+          _mm512_mask_storeu_epi32(slot + fb - 16, __mmask16(0xFFFF0000u >> n_far), f);
+          na += n_near;
+          fb -= n_far;
         }
-        c += __builtin_popcount(kept);
+        n += __builtin_popcount(kept);
       }
-    }
+      a = na;
+      b = fb;
+      c += n;
+    });
     near_end[i] = int(a);
     far_begin[i] = int(b);
     return c;

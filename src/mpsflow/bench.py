@@ -39,9 +39,10 @@ def resident_bytes() -> int:
         return 0
 
 
-def list_scan() -> str:
-    """The CPU neighbour-list build's float scan on this machine (MPSFLOW_SIMD=sse picks SSE2)."""
-    return "AVX-512" if _core.avx512_scan_available() else "SSE2"
+def cpu_build() -> str:
+    """What the CPU code was built for, and its neighbour-list scan (MPSFLOW_SIMD=sse picks SSE2)."""
+    arch = _core.cpu_arch() or "the compiler's default"
+    return f"-march={arch}, list scan {'AVX-512' if _core.avx512_scan_available() else 'SSE2'}"
 
 
 def measure(model, backend: str, threads: int, steps: int, warmup: int, until: float | None,
@@ -126,7 +127,7 @@ def run(case_name: str | None, overrides: list[str], threads: list[int], backend
     print(f"{case_name}: l0 = {model.spacing} m, {counts['fluid']:,} fluid + {counts['wall']:,} wall + "
           f"{counts['dummy']:,} dummy particles, solver {case.raw['solver']['preconditioner']}-PCG "
           f"(tolerance {case.raw['solver']['tolerance']:g}); {platform.node()}, {os.cpu_count()} cores, "
-          f"CPU list scan {list_scan()}, {time.strftime('%Y-%m-%d %H:%M')}")
+          f"CPU code {cpu_build()}, {time.strftime('%Y-%m-%d %H:%M')}")
     rows = [measure(model, backend, t, steps, warmup, until, start) for t in threads]
     print(table(rows))
     total = sum(counts.values())
@@ -137,7 +138,7 @@ def run(case_name: str | None, overrides: list[str], threads: list[int], backend
         print(f"speed-up {rows[0]['threads']} -> {rows[-1]['threads']} threads: "
               f"{rows[0]['seconds_per_step'] / rows[-1]['seconds_per_step']:.2f}x")
     result = {"case": case_name, "overrides": preset + list(overrides), "counts": counts, "machine": platform.node(),
-              "cores": os.cpu_count(), "cpu_list_scan": list_scan(), "date": time.strftime("%Y-%m-%d"), "runs": rows,
+              "cores": os.cpu_count(), "cpu_build": cpu_build(), "date": time.strftime("%Y-%m-%d"), "runs": rows,
               "memory_bytes_per_particle_estimated": est["memory_bytes"] / total,
               "memory_bytes_per_particle_measured": measured}
     if json_path:
