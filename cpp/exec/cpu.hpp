@@ -78,11 +78,11 @@ struct Cpu {
     return {};
   }
 
-  // The same for loops over a few costly items (blocks of rows): parallel at
-  // any length, one item at a time.
+  // The same for loops over costly items (blocks of rows, the particles of a
+  // multigrid cell): parallel at any length, `grain` items at a time.
   template <class F>
-  static void for_each_block(int n, const F& f) {
-#pragma omp parallel for schedule(dynamic, 1)
+  static void for_each_block(int n, const F& f, int grain = 1) {
+#pragma omp parallel for schedule(dynamic, grain)
     for (int i = 0; i < n; ++i) f(i);
   }
 

@@ -108,7 +108,7 @@ struct Cuda {
   static Split split_by_prefix(const int*, int) { return {}; }
   // Loops over a few costly items (blocks of rows): one thread each, as for_each.
   template <class F>
-  static void for_each_block(int n, const F& f) {
+  static void for_each_block(int n, const F& f, int /*grain*/ = 1) {
     for_each(n, f);
   }
 

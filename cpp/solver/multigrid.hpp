@@ -368,8 +368,12 @@ class Multigrid {
       if (depth == 0) {
         if (int(coords_.size()) < n) coords_.resize(n);
         Exec::for_each(n, ParticleCellCoords{b, key, coords_.data()});
-        Exec::for_each(L.m, GalerkinFromParticles{A, cell_offset, coords_.data(), unknown, b, L.active.data(),
-                                                  L.a.data()});
+        // A cell's row sums its particles' matrix rows: costly items, parallel even
+        // when the cells are fewer than Cpu::MIN_PARALLEL (dambreak3d's first steps:
+        // set-up 8.5 -> 4.8 ms a step on 2 threads; 9 ms on one).
+        Exec::for_each_block(L.m, GalerkinFromParticles{A, cell_offset, coords_.data(), unknown, b,
+                                                        L.active.data(), L.a.data()},
+                             16);
       }
       else
         Exec::for_each(L.m, GalerkinCoarsen{view(depth - 1), b, L.active.data(), L.a.data()});
