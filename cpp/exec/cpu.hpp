@@ -26,7 +26,9 @@ struct Cpu {
 
   // Loops shorter than this run on the calling thread: waking the team costs
   // more than they do (the coarse multigrid levels are a few hundred cells).
-  static constexpr int MIN_PARALLEL = 4096;
+  // 1024, not 4096: level 1 of dambreak3d's first steps (about 3,000 cells)
+  // then runs on both threads (PPE solve 55 -> 50 ms a step; 256 and 512 slower).
+  static constexpr int MIN_PARALLEL = 1024;
 
   // Chunks of 512 items, handed out dynamically: the cell-sorted rows cost
   // unevenly (dummy rows nothing, water rows their neighbours). While a Split
@@ -34,7 +36,9 @@ struct Cpu {
   // of about equal work instead, the same in every loop.
   template <class F>
   static void for_each(int n, const F& f) {
-    if (n < MIN_PARALLEL) {  // not even a one-thread team: the W-cycle makes thousands of these calls
+    // Not even a one-thread team: the W-cycle makes thousands of these calls
+    // (on one thread the team's entry cost 7 % of dambreak3d's PPE solve).
+    if (n < MIN_PARALLEL || omp_get_max_threads() == 1) {
       for (int i = 0; i < n; ++i) f(i);
       return;
     }
@@ -90,6 +94,11 @@ struct Cpu {
   template <class T, class F, class Op>
   static T reduce(int n, T init, const F& f, const Op& op) {
     const int nt = omp_get_max_threads();
+    if (nt == 1) {  // the same grouping as below, without a team
+      T acc = init;
+      for (int i = 0; i < n; ++i) acc = op(acc, f(i));
+      return op(init, acc);
+    }
     std::vector<T> part(nt, init);
     const bool split = balanced(n);
 #pragma omp parallel num_threads(nt)
