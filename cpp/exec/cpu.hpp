@@ -94,11 +94,11 @@ struct Cpu {
   template <class T, class F, class Op>
   static T reduce(int n, T init, const F& f, const Op& op) {
     const int nt = omp_get_max_threads();
-    if (nt == 1) {  // the same grouping as below, without a team
-      T acc = init;
-      for (int i = 0; i < n; ++i) acc = op(acc, f(i));
-      return op(init, acc);
-    }
+    const auto fold = [&](T acc, long lo, long hi) {  // acc with items [lo, hi) folded in
+      for (long i = lo; i < hi; ++i) acc = op(acc, f(int(i)));
+      return acc;
+    };
+    if (nt == 1) return op(init, fold(init, 0, n));  // the grouping below, without a team
     std::vector<T> part(nt, init);
     const bool split = balanced(n);
 #pragma omp parallel num_threads(nt)
@@ -107,7 +107,7 @@ struct Cpu {
       T acc = init;
       for (int r = t; r < nt; r += m) {  // split_by_prefix()'s ranges, else equal ones; a smaller team takes several
         const long lo = split ? split_[r] : long(n) * r / nt, hi = split ? split_[r + 1] : long(n) * (r + 1) / nt;
-        for (long i = lo; i < hi; ++i) acc = op(acc, f(int(i)));
+        acc = fold(acc, lo, hi);
       }
       part[t] = acc;
     }

@@ -106,7 +106,8 @@ struct Cuda {
   // The CPU backend's split of loops over its threads (cpu.hpp); a GPU needs none.
   struct Split {};
   static Split split_by_prefix(const int*, int) { return {}; }
-  // Loops over a few costly items (blocks of rows): one thread each, as for_each.
+  // Loops over costly items (blocks of rows, multigrid cells): one thread each,
+  // as for_each; the CPU's grain has no meaning here.
   template <class F>
   static void for_each_block(int n, const F& f, int /*grain*/ = 1) {
     for_each(n, f);
