@@ -213,23 +213,26 @@ struct FreeSurface {
 };
 
 // Stage 4a: room for each row of the PPE matrix: at most the neighbours its
-// loop in PpeRow visits (0 for a particle that is not an unknown), read off the
-// neighbour list without visiting them.
+// loop in PpeRow visits, read off the neighbour list without visiting them.
+// The matrix has a row for each unknown only (row[u] = its particle, index[i]
+// = particle i's row): surface, dry-wall and dummy particles have P = 0 and no
+// coupling, and a solve over all particles spent half its vector traffic on
+// them.
 struct PpeRowRoom {
   ParticleView v;
   Params p;
+  const int* row;
   int* room;
-  MPS_HD void operator()(int i) const {
+  MPS_HD void operator()(int u) const {
+    const int i = row[u];
     int c = 0;
-    if (is_unknown(v.kind[i], v.surface[i])) {
-      const NeighborList& l = v.nb.list;
-      const real reach = fmax(p.re_n, p.re_lap);
-      if (l.index && reach <= l.far_radius)
-        for_each_list_range(l, i, reach, [&](long kb, long ke) { c += int(ke - kb); });
-      else  // no list (never in a step): count them
-        for_each_neighbor(v.nb, i, reach, [&](int, Vec3, real) { ++c; });
-    }
-    room[i] = c;
+    const NeighborList& l = v.nb.list;
+    const real reach = fmax(p.re_n, p.re_lap);
+    if (l.index && reach <= l.far_radius)
+      for_each_list_range(l, i, reach, [&](long kb, long ke) { c += int(ke - kb); });
+    else  // no list (never in a step): count them
+      for_each_neighbor(v.nb, i, reach, [&](int, Vec3, real) { ++c; });
+    room[u] = c;
   }
 };
 
@@ -237,27 +240,24 @@ struct PpeRowRoom {
 // -lap(P) + (rho c / dt^2) P = -b, with the mixed source
 // b = (1 - gamma) rho/dt div(u*) - gamma rho/dt^2 (C* - 1) (or the paper's
 // (n* - n0)/n0: mps.source_density), and the matrix row: its entries from
-// row_begin[i] on (up to row_end[i], within the room PpeRowRoom gave), its
-// diagonal apart. A particle that is not an unknown gets the identity row and
-// b = 0. Dummies take no part: Neumann-like.
+// row_begin[u] on (up to row_end[u], within the room PpeRowRoom gave), its
+// diagonal apart, for unknown u = particle row[u]; the columns are the neighbours' rows.
+// Dummies take no part: Neumann-like.
 struct PpeRow {
   ParticleView v;
   Params p;
   real dt;
+  const int* row;
+  const int* index;
   real* rhs;
   const int* row_begin;
   int* row_end;
   int* col;
   matrix_real* val;
   real* diag;
-  MPS_HD void operator()(int i) const {
-    int k = row_begin[i];
-    if (!is_unknown(v.kind[i], v.surface[i])) {
-      rhs[i] = 0;
-      diag[i] = 1;
-      row_end[i] = k;
-      return;
-    }
+  MPS_HD void operator()(int u) const {
+    const int i = row[u];
+    int k = row_begin[u];
     const Vec3 ui = v.vel[i];
     const real c = 2.0 * p.dim / (p.n0_lap * p.lambda0);
     real div = 0, d = p.density * p.compressibility / (dt * dt);
@@ -269,20 +269,20 @@ struct PpeRow {
       const real a = c * (one_radius ? w_n : weight(r, p.re_lap));
       d += a;
       if (!v.surface[j]) {
-        col[k] = j;
+        col[k] = index[j];
         val[k] = matrix_real(-a);
         ++k;
       }
     });
-    row_end[i] = k;
-    diag[i] = d;
+    row_end[u] = k;
+    diag[u] = d;
     div *= p.dim / p.n0_n;
     // The density deviation as dev / ref: the concentration's (C* - 1) / 1, or the
     // paper's (n* - n0) / n0 (evaluated as before the concentration existed).
     const bool by_c = p.re_c > 0;
     const real dev = by_c ? v.conc[i] - 1.0 : v.pnd[i] - p.n0_n, ref = by_c ? 1.0 : p.n0_n;
     const real b = (1.0 - p.gamma) * p.density / dt * div - p.gamma * p.density / (dt * dt) * dev / ref;
-    rhs[i] = -b;
+    rhs[u] = -b;
   }
 };
 

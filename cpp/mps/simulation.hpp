@@ -66,10 +66,27 @@ struct Displacement2 {
     return kind[i] == REMOVED ? real(INFINITY) : norm2(pos[i] - pos_binned[i]);
   }
 };
-struct UnknownMask {
+// The PPE's unknowns: flag[i] = 1 for each; with index = the flags' exclusive
+// scan, unknown i is row index[i] and row[index[i]] = i.
+struct UnknownFlag {
   const std::uint8_t *kind, *surface;
-  std::uint8_t* mask;
-  MPS_HD void operator()(int i) const { mask[i] = is_unknown(kind[i], surface[i]) ? 1 : 0; }
+  int* flag;
+  MPS_HD void operator()(int i) const { flag[i] = is_unknown(kind[i], surface[i]) ? 1 : 0; }
+};
+struct UnknownRows {
+  const int* index;
+  int* row;
+  MPS_HD void operator()(int i) const {
+    if (index[i + 1] > index[i]) row[index[i]] = i;
+  }
+};
+// The pressures from the solution x over the rows (P = 0 off them: surface,
+// dry walls, dummies).
+struct PressureFromRows {
+  const int* index;
+  const real* x;
+  real* pressure;
+  MPS_HD void operator()(int i) const { pressure[i] = index[i + 1] > index[i] ? x[index[i]] : 0; }
 };
 // The largest squared speeds of the fluid particles with a particle of any kind
 // within re (connected) and of those without one (isolated).
@@ -141,11 +158,14 @@ class Simulation {
     for (auto* v : {&vel_star_, &tmp_vec_, &pos_binned_}) v->resize(n_);
     surface_.resize(n_);
     tmp_u8_.resize(n_);
-    unknown_.resize(n_);
+    for (auto* v : {&unknown_row_, &unknown_index_}) v->resize(n_ + 1);
+    solution_.resize(n_);
+    row_key_.resize(n_);
     key_.resize(n_); key_sorted_.resize(n_);
     perm_.resize(n_); tmp_int_.resize(n_); row_count_.resize(n_); row_ptr_.resize(n_ + 1); row_end_.resize(n_);
     for (auto* v : {&list_near_end_, &list_far_begin_, &exact_near_end_, &exact_far_begin_}) v->resize(n_);
     cell_offset_.resize(std::size_t(grid_.num_cells()) + 2);
+    row_cell_offset_.resize(std::size_t(grid_.num_cells()) + 1);
     wet_cells_.resize(grid_.num_cells());
     bin();
     number_density();  // so that the initial state has n and the surface flag
@@ -289,38 +309,54 @@ class Simulation {
     Exec::for_each(n_, FreeSurface{view(), p_, FLUID, surface_.data()});
   }
 
-  // Each row's room from the neighbour list, then source and rows in one pass.
+  // The unknowns (the matrix's rows, in particle order), each row's room from
+  // the neighbour list, then source and rows in one pass.
   void assemble_ppe(real dt) {
     const ParticleView v = view();
-    Exec::for_each(n_, PpeRowRoom{v, p_, row_count_.data()});
-    Exec::exclusive_scan(row_count_.data(), row_ptr_.data(), n_);
+    Exec::for_each(n_, sim_detail::UnknownFlag{kind_.data(), surface_.data(), row_count_.data()});
+    Exec::exclusive_scan(row_count_.data(), unknown_index_.data(), n_);
+    Exec::download(unknown_index_, &unknowns_, 1, n_);
+    Exec::for_each(n_, sim_detail::UnknownRows{unknown_index_.data(), unknown_row_.data()});
+    const int m = unknowns_;
+    Exec::for_each(m, PpeRowRoom{v, p_, unknown_row_.data(), row_count_.data()});
+    Exec::exclusive_scan(row_count_.data(), row_ptr_.data(), m);
     int room = 0;
-    Exec::download(row_ptr_, &room, 1, n_);
+    Exec::download(row_ptr_, &room, 1, m);
     if (int(col_.size()) < room) {
       col_.resize(std::size_t(room * 1.2) + 16);
       val_.resize(col_.size());
     }
-    Exec::for_each(n_, PpeRow{v, p_, dt, rhs_.data(), row_ptr_.data(), row_end_.data(), col_.data(), val_.data(),
-                              diag_.data()});
+    Exec::for_each(m, PpeRow{v, p_, dt, unknown_row_.data(), unknown_index_.data(), rhs_.data(), row_ptr_.data(),
+                             row_end_.data(), col_.data(), val_.data(), diag_.data()});
   }
 
-  // Multigrid: its levels for this step's matrix (the others need no set-up).
+  // Multigrid: its levels for this step's matrix (the others need no set-up),
+  // from the rows' cells.
   void build_preconditioner() {
     if (p_.preconditioner.kind != PRECOND_MULTIGRID) return;
-    Exec::for_each(n_, sim_detail::UnknownMask{kind_.data(), surface_.data(), unknown_.data()});
-    mg_.setup(ppe_matrix(), n_, CellBox{grid_.nx, grid_.ny, grid_.nz}, cell_offset_.data(), key_.data(),
-              unknown_.data());
+    Exec::for_each(grid_.num_cells() + 1,
+                   Gather<int>{unknown_index_.data(), cell_offset_.data(), row_cell_offset_.data()});
+    Exec::for_each(unknowns_, Gather<std::uint32_t>{key_.data(), unknown_row_.data(), row_key_.data()});
+    mg_.setup(ppe_matrix(), unknowns_, CellBox{grid_.nx, grid_.ny, grid_.nz}, row_cell_offset_.data(),
+              row_key_.data());
   }
 
+  // Over the rows, from the last pressures (warm start).
   void solve_ppe() {
-    const auto rows = Exec::split_by_prefix(row_ptr_.data(), n_);  // CPU: each thread keeps its rows
-    const CsrMatrix A = ppe_matrix();
-    const real tol = p_.solver_tolerance;
-    const int max_it = p_.solver_max_iterations;
-    const SolveInfo s =
-        p_.preconditioner.kind == PRECOND_MULTIGRID
-            ? pcg_.solve_with(A, rhs_.data(), pressure_.data(), n_, tol, max_it, [&](const real* r, real* z) { return mg_.apply(r, z); })
-            : pcg_.solve(A, rhs_.data(), pressure_.data(), n_, tol, max_it, p_.preconditioner);
+    const int m = unknowns_;
+    real* x = solution_.data();
+    Exec::for_each(m, Gather<real>{pressure_.data(), unknown_row_.data(), x});
+    SolveInfo s;
+    {
+      const auto rows = Exec::split_by_prefix(row_ptr_.data(), m);  // CPU: each thread keeps its rows
+      const CsrMatrix A = ppe_matrix();
+      const real tol = p_.solver_tolerance;
+      const int max_it = p_.solver_max_iterations;
+      s = p_.preconditioner.kind == PRECOND_MULTIGRID
+              ? pcg_.solve_with(A, rhs_.data(), x, m, tol, max_it, [&](const real* r, real* z) { return mg_.apply(r, z); })
+              : pcg_.solve(A, rhs_.data(), x, m, tol, max_it, p_.preconditioner);
+    }
+    Exec::for_each(n_, sim_detail::PressureFromRows{unknown_index_.data(), x, pressure_.data()});
     info_.ppe_iterations = s.iterations;
     info_.ppe_residual = s.residual;
     info_.ppe_converged = s.converged;
@@ -494,12 +530,18 @@ class Simulation {
   StepControl control_;
   int n_ = 0;
   vec<Vec3> pos_, vel_, vel_star_, tmp_vec_, pos_binned_;
-  vec<real> pressure_, pnd_, conc_, rhs_, diag_, tmp_real_;
+  vec<real> pressure_, pnd_, conc_, rhs_, diag_, solution_, tmp_real_;  // rhs_, diag_, solution_: per PPE row
   vec<matrix_real> val_;
   vec<float> float_pos_;  // FloatPositions of the last binning (CPU)
-  vec<std::uint8_t> kind_, surface_, tmp_u8_, unknown_;  // unknown_: rows the multigrid aggregates
+  vec<std::uint8_t> kind_, surface_, tmp_u8_;
   vec<std::uint8_t> wet_cells_;  // cells that held fluid at the last binning
   vec<int> id_, perm_, tmp_int_, row_count_, row_ptr_, row_end_, col_, cell_offset_;
+  // The PPE's rows: unknown_row_[u] = the particle of row u, unknown_index_[i] =
+  // the row of particle i (the exclusive scan of the unknown flags), the rows
+  // of cell c from row_cell_offset_[c], the cell of row u row_key_[u].
+  vec<int> unknown_row_, unknown_index_, row_cell_offset_;
+  vec<std::uint32_t> row_key_;
+  int unknowns_ = 0;
   vec<int> list_near_end_, list_far_begin_, list_index_;
   long list_capacity_ = 64;  // candidates per particle slot, adapted at each build
   vec<int> exact_near_end_, exact_far_begin_, exact_index_;

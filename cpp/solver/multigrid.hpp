@@ -23,8 +23,8 @@
 // levels are small, and solving them better saves particle-level passes
 // (dambreak3d at t = 0.3 s: 13 CG iterations instead of 20 with a V-cycle).
 // Each part is a fixed linear map and the cycle is symmetric, so it is an SPD
-// preconditioner and CG stays CG. Rows that are not unknowns (identity rows of
-// surface, dummy and dry-wall particles) belong to no aggregate.
+// preconditioner and CG stays CG. Every row is an unknown (the matrix leaves
+// out surface, dummy and dry-wall particles) and belongs to its cell's aggregate.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -77,15 +77,10 @@ struct LevelView {
 };
 
 // ---- which cells are active ----
-struct CellsWithUnknowns {
+struct CellsWithRows {
   const int* cell_offset;  // rows of cell c: [cell_offset[c], cell_offset[c + 1])
-  const std::uint8_t* unknown;
   int* flag;
-  MPS_HD void operator()(int c) const {
-    int f = 0;
-    for (int i = cell_offset[c]; i < cell_offset[c + 1] && !f; ++i) f = unknown[i];
-    flag[c] = f;
-  }
+  MPS_HD void operator()(int c) const { flag[c] = cell_offset[c + 1] > cell_offset[c]; }
 };
 struct ParentsOfActive {
   CellBox fine, coarse;
@@ -141,13 +136,12 @@ struct ParticleCellCoords {
     coords[i] = pack_coords(x, y, z);
   }
 };
-// Level 1 row k: the particle matrix summed over the unknown rows of cell k and
-// the columns of each neighbouring cell.
+// Level 1 row k: the particle matrix summed over the rows of cell k and the
+// columns of each neighbouring cell.
 struct GalerkinFromParticles {
   CsrMatrix A;
   const int* cell_offset;
   const std::uint64_t* coords;  // ParticleCellCoords
-  const std::uint8_t* unknown;
   CellBox box;
   const int* active;
   real* a;
@@ -158,7 +152,6 @@ struct GalerkinFromParticles {
     int cx, cy, cz;
     box.coords(c, cx, cy, cz);
     for (int i = cell_offset[c]; i < cell_offset[c + 1]; ++i) {
-      if (!unknown[i]) continue;
       s[CENTRE] += A.diag[i];
       for (int e = A.row_ptr[i]; e < A.row_end[i]; ++e) {
         const std::uint64_t j = coords[A.col[e]];
@@ -292,28 +285,23 @@ struct SmoothFrom {
 };
 struct RestrictFromParticles {
   const int* cell_offset;
-  const std::uint8_t* unknown;
   const int* active;
   const real* t;
   real* rc;
   MPS_HD void operator()(int k) const {
     const int c = active[k];
     real s = 0;
-    for (int i = cell_offset[c]; i < cell_offset[c + 1]; ++i)
-      if (unknown[i]) s += t[i];
+    for (int i = cell_offset[c]; i < cell_offset[c + 1]; ++i) s += t[i];
     rc[k] = s;
   }
 };
 struct ProlongToParticles {
   const std::uint32_t* key;
-  const std::uint8_t* unknown;
   const int* index;
   const real* zc;
   real scale;
   real* z;
-  MPS_HD void operator()(int i) const {
-    if (unknown[i]) z[i] += scale * zc[index[key[i]]];
-  }
+  MPS_HD void operator()(int i) const { z[i] += scale * zc[index[key[i]]]; }
 };
 }  // namespace mg_detail
 
@@ -331,15 +319,14 @@ class Multigrid {
   static constexpr real OMEGA = 1.0, SCALE = 1.5;
   static constexpr int COARSEST_SWEEPS = 4, GAMMA = 2, W_MIN_CELLS = 64;
 
-  // Build the levels for matrix A (n rows, binned in `box`'s cells).
-  void setup(const CsrMatrix& A, int n, CellBox box, const int* cell_offset, const std::uint32_t* key,
-             const std::uint8_t* unknown) {
+  // Build the levels for matrix A (n rows sorted by cell: cell c's are
+  // [cell_offset[c], cell_offset[c + 1]), key[i] the cell of row i, in `box`).
+  void setup(const CsrMatrix& A, int n, CellBox box, const int* cell_offset, const std::uint32_t* key) {
     using namespace mg_detail;
     A_ = A;
     n_ = n;
     cell_offset_ = cell_offset;
     key_ = key;
-    unknown_ = unknown;
     if (int(y0_.size()) < n) {
       y0_.resize(n); t0_.resize(n);
     }
@@ -352,7 +339,7 @@ class Multigrid {
         L.flag.resize(b.cells()); L.position.resize(b.cells() + 1); L.index.resize(b.cells());
       }
       if (depth == 0)
-        Exec::for_each(b.cells(), CellsWithUnknowns{cell_offset, unknown, L.flag.data()});
+        Exec::for_each(b.cells(), CellsWithRows{cell_offset, L.flag.data()});
       else
         Exec::for_each(b.cells(), ParentsOfActive{levels_[depth - 1].box, b, levels_[depth - 1].index.data(),
                                                   L.flag.data()});
@@ -371,7 +358,7 @@ class Multigrid {
         // A cell's row sums its particles' matrix rows: costly items, parallel even
         // when the cells are fewer than Cpu::MIN_PARALLEL (dambreak3d's first steps:
         // set-up 8.5 -> 4.8 ms a step on 2 threads; 9 ms on one).
-        Exec::for_each_block(L.m, GalerkinFromParticles{A, cell_offset, coords_.data(), unknown, b,
+        Exec::for_each_block(L.m, GalerkinFromParticles{A, cell_offset, coords_.data(), b,
                                                         L.active.data(), L.a.data()},
                              16);
       }
@@ -395,9 +382,9 @@ class Multigrid {
     Exec::for_each(n_, ParticleJacobi{A_.diag, r, OMEGA, true, y});
     if (L.m > 0) {
       Exec::for_each(n_, pcg_detail::Residual{A_, r, y, t});
-      Exec::for_each(L.m, RestrictFromParticles{cell_offset_, unknown_, L.active.data(), t, L.r.data()});
+      Exec::for_each(L.m, RestrictFromParticles{cell_offset_, L.active.data(), t, L.r.data()});
       correct_level(0);
-      Exec::for_each(n_, ProlongToParticles{key_, unknown_, L.index.data(), L.z.data(), SCALE, y});
+      Exec::for_each(n_, ProlongToParticles{key_, L.index.data(), L.z.data(), SCALE, y});
     }
     return Exec::reduce(n_, pcg_detail::Pair{0, 0}, SmoothFrom{A_, r, y, OMEGA, z}, pcg_detail::AddPair{});
   }
@@ -464,7 +451,6 @@ class Multigrid {
   int n_ = 0, depth_ = 0;
   const int* cell_offset_ = nullptr;
   const std::uint32_t* key_ = nullptr;
-  const std::uint8_t* unknown_ = nullptr;
   vec<real> y0_, t0_;
   vec<std::uint64_t> coords_;
   std::vector<Level> levels_;
