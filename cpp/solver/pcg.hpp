@@ -45,11 +45,20 @@ struct AddPair {
 struct Add {
   MPS_HD real operator()(real x, real y) const { return x + y; }
 };
-// (A x)_i
+// (A x)_i, in four partial sums: with one chain of additions the row's
+// latency bounded a core's product (docs/performance.md, nineteenth session).
 MPS_HD_INLINE real row_product(const CsrMatrix& A, int i, const real* x) {
-  real s = A.diag[i] * x[i];
-  for (int k = A.row_ptr[i]; k < A.row_end[i]; ++k) s += A.val[k] * x[A.col[k]];
-  return s;
+  real s0 = A.diag[i] * x[i], s1 = 0, s2 = 0, s3 = 0;
+  int k = A.row_ptr[i];
+  const int end = A.row_end[i];
+  for (; k + 4 <= end; k += 4) {
+    s0 += A.val[k] * x[A.col[k]];
+    s1 += A.val[k + 1] * x[A.col[k + 1]];
+    s2 += A.val[k + 2] * x[A.col[k + 2]];
+    s3 += A.val[k + 3] * x[A.col[k + 3]];
+  }
+  for (; k < end; ++k) s0 += A.val[k] * x[A.col[k]];
+  return (s0 + s1) + (s2 + s3);
 }
 // y = A x
 struct SpMV {
