@@ -22,7 +22,7 @@ from pathlib import Path
 from .case import CaseError, _fmt
 from .geometry import dummy_layers_needed, influence_radii
 
-PARTICLE_BYTES = 252      # solver state per particle (with the float positions of the CPU cell scan)
+PARTICLE_BYTES = 271      # solver state per particle (with the CPU cell scan's float positions and the PPE row maps)
 NEIGHBOUR_BYTES = 9.6     # PPE matrix entry (float value + int column, 20 % reserve) per Laplacian neighbour
 LIST_BYTES = 13.0         # per particle and candidate within re + skin: two int slot arrays (candidates, exact
                           # neighbours), each 1.25x the largest count (about 1.3x the mean), for every particle
