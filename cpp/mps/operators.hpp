@@ -216,8 +216,7 @@ struct FreeSurface {
 // loop in PpeRow visits, read off the neighbour list without visiting them.
 // The matrix has a row for each unknown only (row[u] = its particle, index[i]
 // = particle i's row): surface, dry-wall and dummy particles have P = 0 and no
-// coupling, and a solve over all particles spent half its vector traffic on
-// them.
+// coupling, so they need no identity rows (about half of dambreak3d's rows).
 struct PpeRowRoom {
   ParticleView v;
   Params p;

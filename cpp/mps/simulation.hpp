@@ -73,11 +73,12 @@ struct UnknownFlag {
   int* flag;
   MPS_HD void operator()(int i) const { flag[i] = is_unknown(kind[i], surface[i]) ? 1 : 0; }
 };
+MPS_HD_INLINE bool has_row(const int* index, int i) { return index[i + 1] > index[i]; }
 struct UnknownRows {
   const int* index;
   int* row;
   MPS_HD void operator()(int i) const {
-    if (index[i + 1] > index[i]) row[index[i]] = i;
+    if (has_row(index, i)) row[index[i]] = i;
   }
 };
 // The pressures from the solution x over the rows (P = 0 off them: surface,
@@ -86,7 +87,7 @@ struct PressureFromRows {
   const int* index;
   const real* x;
   real* pressure;
-  MPS_HD void operator()(int i) const { pressure[i] = index[i + 1] > index[i] ? x[index[i]] : 0; }
+  MPS_HD void operator()(int i) const { pressure[i] = has_row(index, i) ? x[index[i]] : 0; }
 };
 // The largest squared speeds of the fluid particles with a particle of any kind
 // within re (connected) and of those without one (isolated).
@@ -158,7 +159,7 @@ class Simulation {
     for (auto* v : {&vel_star_, &tmp_vec_, &pos_binned_}) v->resize(n_);
     surface_.resize(n_);
     tmp_u8_.resize(n_);
-    for (auto* v : {&unknown_row_, &unknown_index_}) v->resize(n_ + 1);
+    unknown_row_.resize(n_); unknown_index_.resize(n_ + 1);
     solution_.resize(n_);
     row_key_.resize(n_);
     key_.resize(n_); key_sorted_.resize(n_);
