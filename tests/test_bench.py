@@ -59,3 +59,31 @@ def test_bench_from_refuses_a_folder_without_a_run(tmp_path, capsys):
     assert f"--from {tmp_path}: not a result folder" in capsys.readouterr().err
     assert main(["bench", "--from", str(tmp_path), "--case", "dambreak3d"]) == 2
     assert "--from and --case" in capsys.readouterr().err
+
+
+def test_interleaved_thread_counts_share_one_run(capsys):
+    r = bench.run("hydrostatic2d", [], [1, 2], "cpu", steps=6, warmup=2, until=None, json_path=None, interleave=2)
+    one, two = r["runs"]
+    assert (one["threads"], two["threads"]) == (1, 2)
+    assert one["steps"] == two["steps"] == 6
+    assert len(one["stretch_seconds_per_step"]) == len(two["stretch_seconds_per_step"]) == 3
+    # stretches of equal length: the row's time per step is their mean
+    for row in (one, two):
+        assert row["seconds_per_step"] == pytest.approx(sum(row["stretch_seconds_per_step"]) / 3)
+    # one run: the counts take turns after the same warm-up, and together time its 12 steps (the
+    # 2-thread stretches group the reductions differently: the same clock to rounding)
+    _, _, s = start("hydrostatic2d", [], threads=1)
+    s.step(2)
+    assert one["start_time"] == s.info()["time"] and two["start_time"] > one["start_time"]
+    s.step(12)
+    end = one["start_time"] + one["simulated_seconds"] + two["simulated_seconds"]
+    assert end == pytest.approx(s.info()["time"], rel=1e-9)
+    assert "interleaved every 2 steps; over 3 pairs of stretches" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("args", [["--threads", "2"], ["--threads", "1,2", "--backend", "cuda"],
+                                  ["--threads", "1,2", "--interleave", "-1"]])
+def test_bench_rejects_interleave_without_two_cpu_thread_counts(args, capsys):
+    extra = [] if "--interleave" in args else ["--interleave", "5"]
+    assert main(["bench", "--case", "hydrostatic2d", *args, *extra]) == 2
+    assert "--interleave" in capsys.readouterr().err

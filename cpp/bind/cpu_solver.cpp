@@ -10,4 +10,6 @@ std::unique_ptr<Solver> make_cpu_solver(const Params& p, const Grid& g, const In
   return std::make_unique<SolverOn<Cpu>>(p, g, s, c);
 }
 
+void set_cpu_threads(int threads) { Cpu::set_threads(threads); }
+
 }  // namespace mps

@@ -144,6 +144,8 @@ NB_MODULE(_core, m) {
   m.def("avx512_scan_available", &avx512_scan_available,
         "Whether the CPU's neighbour-list build takes its AVX-512 scan: in a build for AVX-512 CPUs, unless "
         "MPSFLOW_SIMD=sse asks for the SSE2 one.");
+  m.def("set_cpu_threads", &set_cpu_threads, "threads"_a,
+        "Run the CPU solvers' next loops on this many threads (bench's interleaved measurement).");
   m.def("cpu_arch", [] { return std::string(MPSFLOW_CPU_ARCH); },
         "The -march the CPU code was built for (CMake's MPSFLOW_CPU_ARCH; empty: the compiler's default).");
 

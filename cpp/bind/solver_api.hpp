@@ -77,6 +77,8 @@ class SolverOn final : public Solver {
 
 std::unique_ptr<Solver> make_cpu_solver(const Params&, const Grid&, const InitialState&, const StepControl&,
                                         int threads);
+// The OpenMP team size of the CPU solvers' later loops (bench's interleaved thread counts).
+void set_cpu_threads(int threads);
 // Defined in cuda_solver.cu when the CUDA backend is built.
 std::unique_ptr<Solver> make_cuda_solver(const Params&, const Grid&, const InitialState&, const StepControl&);
 // Empty string when a GPU is usable, else the reason it is not.

@@ -9,6 +9,9 @@ speed-up. The first `--warmup` steps are not timed.
 `--from DIR` starts from the newest checkpoint of a run folder (its case and
 overrides), so that a mid-run state is timed: a flow that has spread costs
 more per step than the initial column (the paper's timings are of whole runs).
+
+`--interleave STEPS` times the thread counts in turn along one run, STEPS steps
+each, so that a shared machine's drift in speed falls on every count alike.
 """
 from __future__ import annotations
 
@@ -45,38 +48,102 @@ def cpu_build() -> str:
     return f"-march={arch}, list scan {'AVX-512' if _core.avx512_scan_available() else 'SSE2'}"
 
 
+class Tally:
+    """Steps, wall and simulated time, PPE iterations, binnings and stage seconds, summed over the
+    timed stretches of one thread count."""
+
+    def __init__(self):
+        self.steps, self.wall, self.simulated, self.iterations, self.binnings = 0, 0.0, 0.0, 0, 0
+        self.stages = dict.fromkeys(STAGES, 0.0)
+        self.start_time = None
+        self.stretch_seconds_per_step = []  # of each stretch
+
+    def time(self, s, steps: int | None = None, until: float | None = None) -> dict:
+        """Time `steps` steps of solver `s`, or steps in tens until simulated time `until`."""
+        before, it0, t_sim0 = dict(s.stage_seconds()), s.ppe_iterations_total(), s.info()["time"]
+        bins0, step0 = s.binnings(), int(s.info()["step"])
+        t0 = time.perf_counter()
+        if until is None:
+            s.step(steps)
+        else:
+            while s.info()["time"] < until - 1e-12:
+                s.step(10)
+        wall = time.perf_counter() - t0
+        info = s.info()
+        done = int(info["step"]) - step0
+        after = s.stage_seconds()
+        if self.start_time is None:
+            self.start_time = t_sim0
+        self.steps += done
+        self.wall += wall
+        self.simulated += info["time"] - t_sim0
+        self.iterations += s.ppe_iterations_total() - it0
+        self.binnings += s.binnings() - bins0
+        for k in STAGES:
+            self.stages[k] += after.get(k, 0) - before.get(k, 0)
+        if done:
+            self.stretch_seconds_per_step.append(wall / done)
+        return info
+
+    def row(self, backend: str, threads: int, particles: int, resident: int) -> dict:
+        done = self.steps
+        iterations = self.iterations / done
+        stages = {k: v / done for k, v in self.stages.items()}
+        cores = threads or os.cpu_count()
+        return {"backend": backend, "threads": threads, "cores": cores, "particles": particles, "steps": done,
+                "start_time": self.start_time, "simulated_seconds": self.simulated,
+                "mean_dt": self.simulated / done, "seconds_per_step": self.wall / done,
+                "seconds_per_1000_steps": 1000 * self.wall / done,
+                "wall_seconds_per_simulated_second": self.wall / self.simulated,
+                "particle_steps_per_second": particles * done / self.wall,
+                "particle_steps_per_second_per_core": particles * done / self.wall / (cores if backend == "cpu" else 1),
+                "ppe_iterations_per_step": iterations, "binnings_per_step": self.binnings / done,
+                "seconds_per_ppe_iteration": stages["ppe_solve"] / iterations if iterations else 0.0,
+                "stages": stages, "solver_resident_bytes": resident, "stretch_seconds_per_step": self.stretch_seconds_per_step}
+
+
+def new_solver(model, backend: str, threads: int, start: tuple[dict, dict] | None):
+    return make_solver(model, backend, threads) if start is None else solver_at_checkpoint(model, backend, threads, *start)
+
+
 def measure(model, backend: str, threads: int, steps: int, warmup: int, until: float | None,
             start: tuple[dict, dict] | None = None) -> dict:
     """Time `steps` steps (or until simulated time `until`) after `warmup` untimed ones, from the
     initial state or from `start` = (arrays, meta) of a checkpoint."""
     rss0 = resident_bytes()
-    s = make_solver(model, backend, threads) if start is None else solver_at_checkpoint(model, backend, threads, *start)
+    s = new_solver(model, backend, threads, start)
     s.step(warmup)
-    before, it0, t_sim0 = dict(s.stage_seconds()), s.ppe_iterations_total(), s.info()["time"]
-    bins0, step0 = s.binnings(), int(s.info()["step"])
-    t0 = time.perf_counter()
-    if until is None:
-        info = s.step(steps)
-    else:
-        while s.info()["time"] < until - 1e-12:
-            info = s.step(10)
-    wall = time.perf_counter() - t0
-    done = int(info["step"]) - step0
-    after = s.stage_seconds()
-    n = int(info["active"])
-    iterations = (s.ppe_iterations_total() - it0) / done
-    stages = {k: (after.get(k, 0) - before.get(k, 0)) / done for k in STAGES}
-    simulated = info["time"] - t_sim0
-    cores = threads or os.cpu_count()
-    return {"backend": backend, "threads": threads, "cores": cores, "particles": n, "steps": done,
-            "start_time": t_sim0, "simulated_seconds": simulated, "mean_dt": simulated / done,
-            "seconds_per_step": wall / done, "seconds_per_1000_steps": 1000 * wall / done,
-            "wall_seconds_per_simulated_second": wall / simulated,
-            "particle_steps_per_second": n * done / wall,
-            "particle_steps_per_second_per_core": n * done / wall / (cores if backend == "cpu" else 1),
-            "ppe_iterations_per_step": iterations, "binnings_per_step": (s.binnings() - bins0) / done,
-            "seconds_per_ppe_iteration": stages["ppe_solve"] / iterations if iterations else 0.0,
-            "stages": stages, "solver_resident_bytes": resident_bytes() - rss0}
+    tally = Tally()
+    info = tally.time(s, steps, until)
+    return tally.row(backend, threads, int(info["active"]), resident_bytes() - rss0)
+
+
+def measure_interleaved(model, threads: list[int], steps: int, warmup: int, until: float | None,
+                        start: tuple[dict, dict] | None, every: int) -> list[dict]:
+    """The CPU thread counts in turn along one run, `every` steps each, until each has timed `steps`
+    steps (or until simulated time `until`): a drift in a shared machine's speed then falls on every
+    count alike, and each times the same mix of flow states. The switches change the reductions'
+    grouping, so the run differs from a plain one at the rounding level."""
+    rss0 = resident_bytes()
+    s = new_solver(model, "cpu", threads[0], start)
+    s.step(warmup)
+    resident = resident_bytes() - rss0
+    tallies = {t: Tally() for t in threads}
+
+    def finished() -> bool:
+        if until is None:
+            return all(t.steps >= steps for t in tallies.values())
+        return s.info()["time"] >= until - 1e-12
+
+    while not finished():
+        for t, tally in tallies.items():
+            left = min(every, steps - tally.steps) if until is None else every
+            if finished() or left <= 0:
+                continue
+            _core.set_cpu_threads(t or os.cpu_count())
+            tally.time(s, left)
+    particles = int(s.info()["active"])
+    return [tallies[t].row("cpu", t, particles, resident if t == threads[0] else 0) for t in threads]
 
 
 def table(rows: list[dict]) -> str:
@@ -90,6 +157,17 @@ def table(rows: list[dict]) -> str:
                    f"{1e3 * r['seconds_per_ppe_iteration']:6.2f} {r['binnings_per_step']:4.2f}  "
                    + " ".join(f"{100 * r['stages'][k] / r['seconds_per_step']:8.1f}%" for k in STAGES))
     return "\n".join(out)
+
+
+def stretch_ratios(rows: list[dict], interleave: int) -> str:
+    """For an interleaved run: the spread of the speed-up over the pairs of neighbouring stretches."""
+    if not interleave:
+        return ""
+    pairs = list(zip(rows[0]["stretch_seconds_per_step"], rows[-1]["stretch_seconds_per_step"]))
+    ratios = sorted(a / b for a, b in pairs)
+    q = lambda f: ratios[min(len(ratios) - 1, int(f * len(ratios)))]
+    return (f" (interleaved every {interleave} steps; over {len(ratios)} pairs of stretches: "
+            f"median {q(0.5):.2f}x, 10-90 % {q(0.1):.2f}-{q(0.9):.2f}x)")
 
 
 def from_run_folder(folder: Path, overrides: list[str]):
@@ -109,7 +187,8 @@ def from_run_folder(folder: Path, overrides: list[str]):
 
 
 def run(case_name: str | None, overrides: list[str], threads: list[int], backend: str, steps: int, warmup: int,
-        until: float | None, json_path: str | None, case_file=None, start_from: str | None = None) -> dict:
+        until: float | None, json_path: str | None, case_file=None, start_from: str | None = None,
+        interleave: int = 0) -> dict:
     from .cli import case_path
     start = None
     if start_from:
@@ -128,7 +207,10 @@ def run(case_name: str | None, overrides: list[str], threads: list[int], backend
           f"{counts['dummy']:,} dummy particles, solver {case.raw['solver']['preconditioner']}-PCG "
           f"(tolerance {case.raw['solver']['tolerance']:g}); {platform.node()}, {os.cpu_count()} cores, "
           f"CPU code {cpu_build()}, {time.strftime('%Y-%m-%d %H:%M')}")
-    rows = [measure(model, backend, t, steps, warmup, until, start) for t in threads]
+    if interleave:
+        rows = measure_interleaved(model, threads, steps, warmup, until, start, interleave)
+    else:
+        rows = [measure(model, backend, t, steps, warmup, until, start) for t in threads]
     print(table(rows))
     total = sum(counts.values())
     measured = rows[0]["solver_resident_bytes"] / total  # host memory the first solver added (CPU runs)
@@ -136,7 +218,7 @@ def run(case_name: str | None, overrides: list[str], threads: list[int], backend
           f"(resident memory added by the solver)")
     if len(rows) > 1:
         print(f"speed-up {rows[0]['threads']} -> {rows[-1]['threads']} threads: "
-              f"{rows[0]['seconds_per_step'] / rows[-1]['seconds_per_step']:.2f}x")
+              f"{rows[0]['seconds_per_step'] / rows[-1]['seconds_per_step']:.2f}x" + stretch_ratios(rows, interleave))
     result = {"case": case_name, "overrides": preset + list(overrides), "counts": counts, "machine": platform.node(),
               "cores": os.cpu_count(), "cpu_build": cpu_build(), "date": time.strftime("%Y-%m-%d"), "runs": rows,
               "memory_bytes_per_particle_estimated": est["memory_bytes"] / total,

@@ -85,9 +85,12 @@ def cmd_bench(a) -> int:
         raise CaseError(f"--threads {a.threads}: expected comma-separated thread counts, e.g. 1,2") from None
     if a.start_from and a.case:
         raise CaseError("--from and --case: give one (--from takes the case of the run folder)")
+    if a.interleave < 0 or (a.interleave and (len(threads) < 2 or a.backend != "cpu")):
+        raise CaseError(f"--interleave {a.interleave}: expected a number of steps >= 1, with two or more "
+                        "--threads counts on the cpu backend (0: the thread counts one after another)")
     refuse_to_replace(a.overwrite, a.json)
     run(a.case or "dambreak3d", a.overrides, threads, a.backend, a.steps, a.warmup, a.until, a.json,
-        start_from=a.start_from)
+        start_from=a.start_from, interleave=a.interleave)
     return 0
 
 
@@ -169,6 +172,9 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--until", type=float, help="instead of --steps: time until this simulated time (s)")
     b.add_argument("--warmup", type=int, default=3, help="untimed steps first (default 3)")
     b.add_argument("--threads", default="0", help="comma-separated CPU thread counts, 0 = all cores (default 0)")
+    b.add_argument("--interleave", type=int, default=0, metavar="STEPS",
+                   help="time the --threads counts in turn along one run, STEPS steps each, so that a drift "
+                        "in the machine's speed falls on all alike (default 0: one run per count, in order)")
     b.add_argument("--backend", default="cpu", choices=["cpu", "cuda"])
     b.add_argument("--json", help="also write the numbers to this JSON file")
     b.add_argument("--overwrite", action="store_true", help="replace an existing JSON file")
