@@ -67,7 +67,9 @@ MPS_HD_INLINE void for_each_child(const CellBox& fine, int cx, int cy, int cz, F
 
 // One level's stored cells: active[k] = box index of compact cell k,
 // index[c] = compact index of box cell c (-1: inactive); stencil rows of
-// STENCIL values `a` and neighbour compact indices `nb` (-1: none).
+// STENCIL values `a` and neighbour compact indices `nb`. A slot without an
+// active neighbour has a = 0 (the Galerkin sums find no entry there) and nb =
+// the cell itself, so that the stencil loops need no branch.
 struct LevelView {
   CellBox box;
   const int* active;
@@ -114,7 +116,8 @@ struct StencilNeighbors {
     box.coords(active[k], x, y, z);
     for (int m = 0; m < STENCIL; ++m) {
       const int nx = x + slot_dx(m), ny = y + slot_dy(m), nz = z + slot_dz(m);
-      nb[STENCIL * k + m] = box.contains(nx, ny, nz) ? index[box.index(nx, ny, nz)] : -1;
+      const int j = box.contains(nx, ny, nz) ? index[box.index(nx, ny, nz)] : -1;
+      nb[STENCIL * k + m] = j >= 0 ? j : k;
     }
   }
 };
@@ -200,10 +203,7 @@ struct StencilResidual {
   real* t;
   MPS_HD void operator()(int k) const {
     real s = r[k];
-    for (int m = 0; m < STENCIL; ++m) {
-      const int j = nb[STENCIL * k + m];
-      if (j >= 0) s -= a[STENCIL * k + m] * z[j];
-    }
+    for (int m = 0; m < STENCIL; ++m) s -= a[STENCIL * k + m] * z[nb[STENCIL * k + m]];
     t[k] = s;
   }
 };
