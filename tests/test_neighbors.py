@@ -24,17 +24,16 @@ def test_lattice_neighbour_counts(dim, expected):
     assert hi_ == expected and 0 < lo < expected and lo <= mean <= hi_
 
 
-SCANS = ["avx512", "sse"]
+SCANS = {"avx512": "AVX-512", "avx2": "AVX2", "sse": "SSE2"}  # MPSFLOW_SIMD value: the scan's name
 
 
 def use_scan(monkeypatch, scan):
-    """The CPU list build's float scan: AVX-512 (in a build for AVX-512 CPUs) or SSE2 (MPSFLOW_SIMD=sse)."""
+    """The CPU list build's float scan: AVX-512 or AVX2 where the build has it (its -march), or SSE2."""
     monkeypatch.delenv("MPSFLOW_SIMD", raising=False)
-    if scan == "avx512" and not _core.avx512_scan_available():
-        pytest.skip(f"built for -march={_core.cpu_arch()!r}, without AVX-512: the list build has its SSE2 scan only")
-    if scan == "sse":
-        monkeypatch.setenv("MPSFLOW_SIMD", "sse")
-        assert not _core.avx512_scan_available()
+    if scan != "avx512":
+        monkeypatch.setenv("MPSFLOW_SIMD", scan)
+    if _core.list_scan() != SCANS[scan]:
+        pytest.skip(f"built for -march={_core.cpu_arch()!r}: the list build has no {SCANS[scan]} scan")
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -67,16 +66,15 @@ def test_neighbour_list_is_complete_on_a_disordered_block(dim, grid, scan, monke
     assert s.neighbor_stats(re) == expected
 
 
-def test_avx512_and_sse_scans_give_the_same_run(monkeypatch):
-    """The two float scans fill the lists in the same order: a 3D dam break binned at every step
-    ends bitwise the same (positions and pressures)."""
-    if not _core.avx512_scan_available():
-        pytest.skip(f"built for -march={_core.cpu_arch()!r}, without AVX-512: the list build has its SSE2 scan only")
+@pytest.mark.parametrize("scan", ["avx512", "avx2"])
+def test_wide_scans_give_the_same_run_as_sse(scan, monkeypatch):
+    """The AVX-512 and AVX2 float scans fill the lists in the SSE2 scan's order: a 3D dam break
+    binned at every step ends bitwise the same (positions and pressures)."""
     body = ("[[container]]\nname = \"tank\"\nmin = [0.0, 0.0, 0.0]\nmax = [0.3, 0.1, 0.2]\nopen = [\"+z\"]\n"
             "[[fluid_block]]\nmin = [0.01, 0.01, 0.01]\nmax = [0.1, 0.09, 0.12]\n")
     runs = []
-    for scan in SCANS:
-        use_scan(monkeypatch, scan)
+    for name in (scan, "sse"):
+        use_scan(monkeypatch, name)
         model, s = solver_for(body, 3, dt=1e-3)
         for _ in range(8):
             s.request_rebin()

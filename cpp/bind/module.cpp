@@ -141,9 +141,9 @@ NB_MODULE(_core, m) {
   });
   m.def("weight", &weight, "r"_a, "re"_a);
   m.def("cuda_unavailable_reason", &cuda_unavailable_reason);
-  m.def("avx512_scan_available", &avx512_scan_available,
-        "Whether the CPU's neighbour-list build takes its AVX-512 scan: in a build for AVX-512 CPUs, unless "
-        "MPSFLOW_SIMD=sse asks for the SSE2 one.");
+  m.def("list_scan", [] { return std::string(list_scan_name()); },
+        "The float scan the CPU's neighbour-list build takes: the widest of this build (AVX-512, AVX2, SSE2), "
+        "unless MPSFLOW_SIMD=sse or MPSFLOW_SIMD=avx2 asks for a narrower one (the same lists).");
   m.def("set_cpu_threads", &set_cpu_threads, "threads"_a,
         "Run the CPU solvers' next loops on this many threads (bench's interleaved measurement).");
   m.def("cpu_arch", [] { return std::string(MPSFLOW_CPU_ARCH); },

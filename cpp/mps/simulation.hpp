@@ -245,7 +245,7 @@ class Simulation {
     const long cap = fill_slots(list_capacity_, NeighborListFill::SLACK, list_index_, [&](long slots) {
       Exec::for_each(n_, NeighborListFill{cells(), fx, fy, fz, kind_.data(), wet_cells_.data(), near, far, slots,
                                           list_near_end_.data(), list_far_begin_.data(), list_index_.data(),
-                                          row_count_.data(), fx && avx512_scan_available()});
+                                          row_count_.data(), list_scan()});
     });
     candidates_ = list_ = NeighborList{list_near_end_.data(), list_far_begin_.data(), list_index_.data(), cap, near, far};
   }

@@ -11,12 +11,16 @@
 #include <emmintrin.h>
 #define MPS_SSE2_PICK 1
 #endif
-#if defined(__AVX512F__) && !defined(__CUDACC__)  // a build for AVX-512 CPUs (CMake's MPSFLOW_CPU_ARCH)
+#if defined(__AVX2__) && !defined(__CUDACC__)  // a build for AVX2 CPUs (CMake's MPSFLOW_CPU_ARCH)
 #include <immintrin.h>
-#include <cstdlib>
-#include <cstring>
+#define MPS_AVX2_PICK 1
+#endif
+#if defined(__AVX512F__) && !defined(__CUDACC__)  // a build for AVX-512 CPUs
+#include <immintrin.h>
 #define MPS_AVX512_PICK 1
 #endif
+#include <cstdlib>
+#include <cstring>
 
 namespace mps {
 
@@ -40,17 +44,54 @@ struct PickTable {
 inline constexpr PickTable PICK_TABLE{};
 #endif
 
-#ifdef MPS_AVX512_PICK
-// Whether the list build takes its AVX-512 scan (fill_from_rows_avx512): in a
-// build for AVX-512, unless MPSFLOW_SIMD=sse asks for the SSE2 scan (the same
-// lists; for tests and comparisons). Read at every build.
-inline bool avx512_scan_available() {
-  const char* simd = std::getenv("MPSFLOW_SIMD");
-  return !(simd && std::strcmp(simd, "sse") == 0);
-}
-#else
-inline bool avx512_scan_available() { return false; }
+#ifdef MPS_AVX2_PICK
+// The same for 8-bit masks, the lanes packed into the bytes of a word (for
+// _mm256_cvtepu8_epi32): in order from the low byte, and reversed into the high
+// bytes.
+struct PickTable8 {
+  std::uint64_t position[256], reversed[256];
+  constexpr PickTable8() : position{}, reversed{} {
+    for (int m = 0; m < 256; ++m)
+      for (int b = 0, k = 0; b < 8; ++b)
+        if (m >> b & 1) {
+          position[m] |= std::uint64_t(b) << (8 * k);
+          reversed[m] |= std::uint64_t(b) << (8 * (7 - k));
+          ++k;
+        }
+  }
+};
+inline constexpr PickTable8 PICK_TABLE8{};
 #endif
+
+// The CPU list build's float scans, all filling the same lists: SSE2 four
+// candidates at a time (fill_from_rows; a plain loop without SSE2), AVX2 eight
+// (fill_from_rows_avx2), AVX-512 sixteen (fill_from_rows_avx512).
+enum ListScan { SCAN_SSE2, SCAN_AVX2, SCAN_AVX512 };
+// The widest scan of this build (its -march), or the one MPSFLOW_SIMD asks for
+// ("sse", "avx2"; for tests and comparisons). Read at every build.
+inline int list_scan() {
+  int widest = SCAN_SSE2;
+#ifdef MPS_AVX2_PICK
+  widest = SCAN_AVX2;
+#endif
+#ifdef MPS_AVX512_PICK
+  widest = SCAN_AVX512;
+#endif
+  const char* simd = std::getenv("MPSFLOW_SIMD");
+  if (simd && std::strcmp(simd, "sse") == 0) return SCAN_SSE2;
+  if (simd && std::strcmp(simd, "avx2") == 0 && widest > SCAN_AVX2) return SCAN_AVX2;
+  return widest;
+}
+inline const char* list_scan_name() {
+  static const char* names[] = {
+#ifdef MPS_SSE2_PICK
+      "SSE2",
+#else
+      "scalar",
+#endif
+      "AVX2", "AVX-512"};
+  return names[list_scan()];
+}
 
 MPS_HD_INLINE bool has_neighbor_list(std::uint8_t kind) { return kind == FLUID || kind == WALL; }
 
@@ -109,17 +150,19 @@ struct NeighborListFill {
   int* far_begin;
   int* index;
   int* count;
-  bool avx512 = false;  // avx512_scan_available(): fill_from_rows_avx512
+  int scan = SCAN_SSE2;  // list_scan()
   MPS_HD void operator()(int i) const {
     int c = 0;
     const bool listed =
         has_neighbor_list(kind[i]) && (kind[i] != WALL || any_cell_around(cells, i, wet_cells));
     if (listed && x) {
 #ifdef MPS_AVX512_PICK
-      c = avx512 ? fill_from_rows_avx512(i) : fill_from_rows(i);
-#else
-      c = fill_from_rows(i);
+      if (scan == SCAN_AVX512) c = fill_from_rows_avx512(i); else
 #endif
+#ifdef MPS_AVX2_PICK
+      if (scan == SCAN_AVX2) c = fill_from_rows_avx2(i); else
+#endif
+      c = fill_from_rows(i);
     } else {
       fill_slot(i, capacity, near_radius, near_end, far_begin, index, [&](auto&& put) {
         if (listed)
@@ -206,13 +249,78 @@ struct NeighborListFill {
     return c;
   }
 
+  // The wide scans' walk: each row of cells in groups of W candidates, the
+  // group's lanes j0 + k valid where k < je - j0 and j0 + k != i. group(j0,
+  // valid, room, na, fb) tests the valid lanes, stores the kept ones when room
+  // (the free place [na, fb) holds SLACK; else overflowed: only counted),
+  // moves na and fb past them and returns how many it kept. The slot comes out
+  // as fill_from_rows fills it.
+  template <int W, class Group>
+  MPS_HD_INLINE int scan_rows(int i, Group&& group) const {
+    long a = long(i) * capacity, b = a + capacity;
+    int c = 0;
+    for_each_cell_row(cells, i, [&](int jb, int je) {
+      long na = a, fb = b;  // locals: in registers, not behind the closure's references
+      int n = 0;
+      for (int j0 = jb; j0 < je; j0 += W) {
+        unsigned valid = je - j0 >= W ? (1u << W) - 1 : (1u << (je - j0)) - 1;
+        if (i >= j0 && i < j0 + W) valid &= ~(1u << (i - j0));  // not its own neighbour
+        n += group(j0, valid, fb - na >= SLACK, na, fb);
+      }
+      a = na;
+      b = fb;
+      c += n;
+    });
+    near_end[i] = int(a);
+    far_begin[i] = int(b);
+    return c;
+  }
+
+#ifdef MPS_AVX2_PICK
+  // fill_from_rows with AVX2 (bitwise the same slot): eight candidates at a
+  // time, their squared distances in registers (multiplied and added as the
+  // SSE2 scan does), the kept ones picked with a compare, a table word widened
+  // to eight lane numbers and a store, as the SSE2 scan picks four. Both stores
+  // of a group (eight places each) fall within the free place.
+  // dambreak3d at t = 0.7 s, 2 threads: neighbour search 45.6 -> 28-33 ms a step.
+  int fill_from_rows_avx2(int i) const {
+    const real w = FLOAT_MARGIN * cells.grid.h;
+    const __m256 near2 = _mm256_set1_ps(float((near_radius + w) * (near_radius + w)));
+    const __m256 far2 = _mm256_set1_ps(float((far_radius + w) * (far_radius + w)));
+    const __m256 xi = _mm256_set1_ps(x[i]), yi = _mm256_set1_ps(y[i]), zi = _mm256_set1_ps(z[i]);
+    const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    const float *xs = x, *ys = y, *zs = z;
+    int* const slot = index;
+    return scan_rows<8>(i, [&](int j0, unsigned valid, bool room, long& na, long& fb) {
+      const __m256i load = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(int(valid)), bit), bit);
+      const __m256 dx = _mm256_sub_ps(_mm256_maskload_ps(xs + j0, load), xi);
+      const __m256 dy = _mm256_sub_ps(_mm256_maskload_ps(ys + j0, load), yi);
+      const __m256 dz = _mm256_sub_ps(_mm256_maskload_ps(zs + j0, load), zi);
+      const __m256 r2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+                                      _mm256_mul_ps(dz, dz));
+      const int kept = _mm256_movemask_ps(_mm256_cmp_ps(r2, far2, _CMP_LT_OQ)) & int(valid);
+      const int near = _mm256_movemask_ps(_mm256_cmp_ps(r2, near2, _CMP_LT_OQ)) & kept, far = kept & ~near;
+      if (room) {
+        const __m256i at = _mm256_set1_epi32(j0);
+        const __m256i pn = _mm256_cvtepu8_epi32(_mm_cvtsi64_si128(static_cast<long long>(PICK_TABLE8.position[near])));
+        const __m256i pf = _mm256_cvtepu8_epi32(_mm_cvtsi64_si128(static_cast<long long>(PICK_TABLE8.reversed[far])));
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(slot + na), _mm256_add_epi32(pn, at));
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(slot + fb - 8), _mm256_add_epi32(pf, at));
+        na += __builtin_popcount(near);
+        fb -= __builtin_popcount(far);
+      }
+      return __builtin_popcount(kept);
+    });
+  }
+#endif
+
 #ifdef MPS_AVX512_PICK
   // fill_from_rows with AVX-512 (bitwise the same slot): sixteen candidates at
   // a time, their squared distances in registers (multiplied and added as the
   // SSE2 scan does: the build forms no fused multiply-adds) and the kept ones packed with one
   // compress per part: the near ones stored at the front in scan order, the
   // far ones reversed and stored before the back, each with a masked store of
-  // just its lanes (both within the free place, which holds at least SLACK).
+  // just its lanes (both within the free place).
   // dambreak3d from t = 1.0 s, 2 threads: neighbour search 44 -> 22 ms a step.
   int fill_from_rows_avx512(int i) const {
     const real w = FLOAT_MARGIN * cells.grid.h;
@@ -223,41 +331,28 @@ struct NeighborListFill {
     const __m512i reverse = _mm512_set_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
     const float *xs = x, *ys = y, *zs = z;
     int* const slot = index;
-    long a = long(i) * capacity, b = a + capacity;
-    int c = 0;
-    for_each_cell_row(cells, i, [&](int jb, int je) {
-      long na = a, fb = b;  // locals: in registers, not behind the closure's references
-      int n = 0;
-      for (int j0 = jb; j0 < je; j0 += 16) {
-        __mmask16 valid = je - j0 >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << (je - j0)) - 1);
-        if (i >= j0 && i < j0 + 16) valid &= __mmask16(~(1u << (i - j0)));  // not its own neighbour
-        const __m512 dx = _mm512_sub_ps(_mm512_maskz_loadu_ps(valid, xs + j0), xi);
-        const __m512 dy = _mm512_sub_ps(_mm512_maskz_loadu_ps(valid, ys + j0), yi);
-        const __m512 dz = _mm512_sub_ps(_mm512_maskz_loadu_ps(valid, zs + j0), zi);
-        const __m512 r2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)),
-                                        _mm512_mul_ps(dz, dz));
-        const __mmask16 kept = _mm512_mask_cmp_ps_mask(valid, r2, far2, _CMP_LT_OQ);
-        const __mmask16 near = _mm512_mask_cmp_ps_mask(kept, r2, near2, _CMP_LT_OQ);
-        const __mmask16 far = __mmask16(kept & ~near);
-        if (fb - na >= SLACK) {  // else overflowed: only counted
-          const __m512i j = _mm512_add_epi32(lane, _mm512_set1_epi32(j0));
-          const int n_near = __builtin_popcount(near), n_far = __builtin_popcount(far);
-          _mm512_mask_storeu_epi32(slot + na, __mmask16((1u << n_near) - 1), _mm512_maskz_compress_epi32(near, j));
-          // the far ones packed, then reversed into the top lanes: stored at [fb - n_far, fb)
-          const __m512i f = _mm512_maskz_permutexvar_epi32(__mmask16(0xFFFF), reverse, _mm512_maskz_compress_epi32(far, j));
-          _mm512_mask_storeu_epi32(slot + fb - 16, __mmask16(0xFFFF0000u >> n_far), f);
-          na += n_near;
-          fb -= n_far;
-        }
-        n += __builtin_popcount(kept);
+    return scan_rows<16>(i, [&](int j0, unsigned valid_bits, bool room, long& na, long& fb) {
+      const __mmask16 valid = __mmask16(valid_bits);
+      const __m512 dx = _mm512_sub_ps(_mm512_maskz_loadu_ps(valid, xs + j0), xi);
+      const __m512 dy = _mm512_sub_ps(_mm512_maskz_loadu_ps(valid, ys + j0), yi);
+      const __m512 dz = _mm512_sub_ps(_mm512_maskz_loadu_ps(valid, zs + j0), zi);
+      const __m512 r2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)),
+                                      _mm512_mul_ps(dz, dz));
+      const __mmask16 kept = _mm512_mask_cmp_ps_mask(valid, r2, far2, _CMP_LT_OQ);
+      const __mmask16 near = _mm512_mask_cmp_ps_mask(kept, r2, near2, _CMP_LT_OQ);
+      const __mmask16 far = __mmask16(kept & ~near);
+      if (room) {
+        const __m512i j = _mm512_add_epi32(lane, _mm512_set1_epi32(j0));
+        const int n_near = __builtin_popcount(near), n_far = __builtin_popcount(far);
+        _mm512_mask_storeu_epi32(slot + na, __mmask16((1u << n_near) - 1), _mm512_maskz_compress_epi32(near, j));
+        // the far ones packed, then reversed into the top lanes: stored at [fb - n_far, fb)
+        const __m512i f = _mm512_maskz_permutexvar_epi32(__mmask16(0xFFFF), reverse, _mm512_maskz_compress_epi32(far, j));
+        _mm512_mask_storeu_epi32(slot + fb - 16, __mmask16(0xFFFF0000u >> n_far), f);
+        na += n_near;
+        fb -= n_far;
       }
-      a = na;
-      b = fb;
-      c += n;
+      return __builtin_popcount(kept);
     });
-    near_end[i] = int(a);
-    far_begin[i] = int(b);
-    return c;
   }
 #endif
 };

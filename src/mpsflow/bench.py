@@ -43,9 +43,9 @@ def resident_bytes() -> int:
 
 
 def cpu_build() -> str:
-    """What the CPU code was built for, and its neighbour-list scan (MPSFLOW_SIMD=sse picks SSE2)."""
+    """What the CPU code was built for, and its neighbour-list scan (MPSFLOW_SIMD=sse or avx2 picks a narrower one)."""
     arch = _core.cpu_arch() or "the compiler's default"
-    return f"-march={arch}, list scan {'AVX-512' if _core.avx512_scan_available() else 'SSE2'}"
+    return f"-march={arch}, list scan {_core.list_scan()}"
 
 
 class Tally:
