@@ -282,7 +282,7 @@ struct NeighborListFill {
   // SSE2 scan does), the kept ones picked with a compare, a table word widened
   // to eight lane numbers and a store, as the SSE2 scan picks four. Both stores
   // of a group (eight places each) fall within the free place.
-  // dambreak3d at t = 0.7 s, 2 threads: neighbour search 45.6 -> 28-33 ms a step.
+  // dambreak3d at t = 0.7 s, 2 threads, SSE2 and AVX2 interleaved: neighbour search 49.7 -> 35.3 ms a step.
   int fill_from_rows_avx2(int i) const {
     const real w = FLOAT_MARGIN * cells.grid.h;
     const __m256 near2 = _mm256_set1_ps(float((near_radius + w) * (near_radius + w)));
